@@ -1,0 +1,21 @@
+# hapfid: reproduce Colonnese et al. (IEEE ToH 2015) end to end.
+# `snakemake --cores 2` builds every figure and table into results/{release}/.
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+validate(config, schema="workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/theory.smk"
+
+
+rule all:
+    default_target: True
+    input:
+        rules.theory_all.input,

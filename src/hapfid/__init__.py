@@ -1,0 +1,34 @@
+"""hapfid: how accurately does a haptic display render what it was asked to?
+
+Reproduces Colonnese, Siu, Abbott and Okamura, "Rendered and Characterized Closed-Loop
+Accuracy of Impedance-Type Haptic Displays" (IEEE ToH 2015) as a library and a workflow.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from .scene import Scene, SceneError, StabilityWarning, load_scene
+from .theory import (
+    EffectiveImpedances,
+    PoleWarning,
+    closed_loop_impedance,
+    effective_impedances,
+    unwrap_phase,
+)
+
+try:
+    __version__ = version("hapfid")
+except PackageNotFoundError:  # running from a source tree without installing
+    __version__ = "0.0.0+unknown"
+
+__all__ = [
+    "EffectiveImpedances",
+    "PoleWarning",
+    "Scene",
+    "SceneError",
+    "StabilityWarning",
+    "__version__",
+    "closed_loop_impedance",
+    "effective_impedances",
+    "load_scene",
+    "unwrap_phase",
+]

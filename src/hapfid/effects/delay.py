@@ -1,0 +1,61 @@
+"""External (amplifier or transport) time delay."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .base import Effect, EffectError
+
+__all__ = ["Delay"]
+
+
+@dataclass(frozen=True)
+class Delay(Effect):
+    """External delay ``t_d`` on the force command: ``exp(-s t_d)``, exact (no Pade).
+
+    In the hybrid model the delay is ``z^-k`` with ``k = t_d / T`` (eq. 24), so a scene that
+    is sampled must give a delay that is a whole number of samples.
+    """
+
+    name: ClassVar[str] = "delay"
+    params_schema: ClassVar[dict[str, Any]] = {
+        "type": "object",
+        "additionalProperties": False,
+        "required": ["delay_s"],
+        "properties": {
+            "delay_s": {"type": "number", "minimum": 0, "description": "External delay t_d in s."}
+        },
+    }
+
+    delay_s: float
+
+    @classmethod
+    def from_params(cls, params: dict[str, Any], sample_period_s: float) -> Delay:
+        """Build from ``delay_s`` (finite, >= 0)."""
+        value = float(params["delay_s"])
+        if not math.isfinite(value) or value < 0:
+            raise EffectError(f"effects.delay.delay_s = {value}: give a finite delay >= 0 s")
+        return cls(delay_s=value)
+
+    def samples(self, sample_period_s: float) -> int:
+        """The delay as a whole number of samples ``k``; raises if it is not one."""
+        k = self.delay_s / sample_period_s
+        if abs(k - round(k)) > 1e-6:
+            raise EffectError(
+                f"effects.delay.delay_s = {self.delay_s} s is {k:.4g} samples of "
+                f"T = {sample_period_s} s; a sampled display needs a whole number of samples: "
+                f"use {round(k) * sample_period_s:.6g} s or change render.sample_period_s"
+            )
+        return round(k)
+
+    def feedback_factor(self, s: np.ndarray, sample_period_s: float) -> np.ndarray:
+        """Exact delay ``exp(-s t_d)``."""
+        return np.exp(-s * self.delay_s)
+
+    def feedback_factor_z(self, z: np.ndarray, sample_period_s: float) -> np.ndarray:
+        """Discrete delay ``z^-k`` (eq. 24)."""
+        return z ** (-self.samples(sample_period_s))

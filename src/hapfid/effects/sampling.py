@@ -1,0 +1,33 @@
+"""Sampling: A/D of position and D/A of force through a zero-order hold."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from .base import Effect
+
+__all__ = ["Sampling"]
+
+
+@dataclass(frozen=True)
+class Sampling(Effect):
+    """Position sampled every T and force held between samples (zero-order hold).
+
+    In the continuous model (paper section 2) the A/D-D/A pair is represented by a delay of
+    half a sample, ``exp(-s T / 2)``. In the hybrid model it is structural: the device is
+    replaced by its zero-order-hold equivalent and the velocity by the backward difference
+    ``D(z) = (z - 1) / (T z)`` (eq. 22); see :mod:`hapfid.theory.hybrid`.
+    """
+
+    name: ClassVar[str] = "sampling"
+
+    def feedback_factor(self, s: np.ndarray, sample_period_s: float) -> np.ndarray:
+        """Half-sample delay ``exp(-s T / 2)`` of the sample-and-hold pair."""
+        return np.exp(-s * (sample_period_s / 2.0))
+
+    def velocity_factor_z(self, z: np.ndarray, sample_period_s: float) -> np.ndarray:
+        """Backward difference ``(z - 1) / (T z)`` replacing the derivative (eq. 22)."""
+        return (1.0 - 1.0 / z) / sample_period_s

@@ -1,0 +1,66 @@
+"""First-order low-pass filter on the velocity estimate."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .base import Effect, EffectError
+
+__all__ = ["VelocityFilter"]
+
+
+@dataclass(frozen=True)
+class VelocityFilter(Effect):
+    """Unity-DC-gain first-order low-pass ``w0 / (s + w0)`` on the velocity estimate.
+
+    Exactly one of ``cutoff_rad_s`` and ``cutoff_hz`` is given in the scene; the effect keeps
+    the cut-off in rad/s. The hybrid model uses the discrete filter of eq. 23,
+    ``H(z) = (1 - a) z / (z - a)`` with ``a = exp(-w0 T)``.
+    """
+
+    name: ClassVar[str] = "velocity_filter"
+    params_schema: ClassVar[dict[str, Any]] = {
+        "type": "object",
+        "additionalProperties": False,
+        "properties": {
+            "cutoff_rad_s": {"type": "number", "description": "Cut-off w0 in rad/s."},
+            "cutoff_hz": {"type": "number", "description": "Cut-off in Hz (w0 = 2 pi f)."},
+        },
+    }
+
+    cutoff_rad_s: float
+
+    @classmethod
+    def from_params(cls, params: dict[str, Any], sample_period_s: float) -> VelocityFilter:
+        """Build from ``cutoff_rad_s`` or ``cutoff_hz`` (exactly one, > 0)."""
+        given = [k for k in ("cutoff_rad_s", "cutoff_hz") if params.get(k) is not None]
+        if len(given) != 1:
+            raise EffectError(
+                "effects.velocity_filter: give exactly one of cutoff_rad_s or cutoff_hz "
+                f"(got {given or 'neither'})"
+            )
+        value = float(params[given[0]])
+        if not value > 0 or not math.isfinite(value):
+            raise EffectError(
+                f"effects.velocity_filter.{given[0]} = {value}: the cut-off must be a finite "
+                "number > 0 (remove the velocity_filter effect for no filtering)"
+            )
+        return cls(cutoff_rad_s=value if given[0] == "cutoff_rad_s" else 2 * math.pi * value)
+
+    @property
+    def cutoff_hz(self) -> float:
+        """Cut-off frequency in Hz."""
+        return self.cutoff_rad_s / (2 * math.pi)
+
+    def velocity_factor(self, s: np.ndarray) -> np.ndarray:
+        """Continuous low-pass ``w0 / (s + w0)``."""
+        return self.cutoff_rad_s / (s + self.cutoff_rad_s)
+
+    def velocity_factor_z(self, z: np.ndarray, sample_period_s: float) -> np.ndarray:
+        """Discrete low-pass of eq. 23, written in ``1/z`` to stay finite for large ``|z|``."""
+        a = math.exp(-self.cutoff_rad_s * sample_period_s)
+        return (1.0 - a) / (1.0 - a / z)

@@ -1,0 +1,65 @@
+"""The one plotting style shared by every figure, and byte-reproducible saving."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from ..provenance import write_sidecar  # noqa: E402
+
+__all__ = ["STYLE", "apply_style", "save_figure"]
+
+STYLE: dict[str, Any] = {
+    "figure.dpi": 100,
+    "savefig.dpi": 150,
+    "font.size": 8,
+    "axes.titlesize": 8,
+    "axes.labelsize": 8,
+    "legend.fontsize": 7,
+    "xtick.labelsize": 7,
+    "ytick.labelsize": 7,
+    "axes.grid": True,
+    "grid.alpha": 0.3,
+    "grid.linewidth": 0.5,
+    "lines.linewidth": 1.2,
+    "axes.prop_cycle": matplotlib.cycler(
+        color=["#1b4f8a", "#c0392b", "#27ae60", "#8e44ad", "#d68910", "#17a589"]
+    ),
+    "svg.hashsalt": "hapfid",
+    "pdf.fonttype": 42,
+}
+
+
+def apply_style() -> None:
+    """Apply the project's matplotlib style (idempotent)."""
+    plt.rcParams.update(STYLE)
+
+
+def save_figure(fig: plt.Figure, stem: str | Path, provenance: Mapping[str, Any]) -> list[Path]:
+    """Save ``fig`` as ``stem.pdf`` and ``stem.png`` plus the ``stem.prov.json`` sidecar.
+
+    The files are byte-reproducible: PNG ``Software`` and PDF ``Creator``/``Producer``/
+    ``CreationDate`` are pinned (no timestamps, no version strings; the versions live in the
+    sidecar) and ``SOURCE_DATE_EPOCH`` is set for the save if the caller has not set it.
+
+    Returns
+    -------
+    list of Path
+        The PDF, the PNG and the sidecar.
+    """
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    pdf, png = stem.with_suffix(".pdf"), stem.with_suffix(".png")
+    os.environ.setdefault("SOURCE_DATE_EPOCH", "0")
+    fig.savefig(pdf, metadata={"Creator": "hapfid", "Producer": "hapfid", "CreationDate": None})
+    fig.savefig(png, metadata={"Software": "hapfid"})
+    plt.close(fig)
+    sidecar = write_sidecar(stem, provenance, [pdf, png])
+    return [pdf, png, sidecar]

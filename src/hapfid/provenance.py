@@ -1,0 +1,173 @@
+"""Provenance: what made an output (inputs with hashes, parameters, code, package versions).
+
+One record format for every output. Figures and tables carry it in a ``<name>.prov.json``
+sidecar, parquet files in their file metadata under the key ``PARQUET_KEY``.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import os
+import platform
+import subprocess
+from collections.abc import Mapping
+from functools import cache
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Any
+
+__all__ = [
+    "PARQUET_KEY",
+    "TRACKED_PACKAGES",
+    "code_version",
+    "creation_time",
+    "file_sha256",
+    "package_versions",
+    "provenance_record",
+    "read_sidecar",
+    "sidecar_path",
+    "write_sidecar",
+]
+
+PARQUET_KEY = "hapfid.provenance"
+TRACKED_PACKAGES = (
+    "hapfid", "numpy", "scipy", "matplotlib", "cvxpy", "clarabel", "pandas", "pyarrow",
+    "statsmodels", "snakemake",
+)
+
+
+def file_sha256(path: str | Path, chunk: int = 1 << 20) -> str:
+    """Hex sha256 of a file's bytes."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        while block := fh.read(chunk):
+            h.update(block)
+    return h.hexdigest()
+
+
+@cache
+def package_versions() -> dict[str, str]:
+    """Installed versions of the packages that shape the results."""
+    out = {}
+    for name in TRACKED_PACKAGES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "not installed"
+    out["python"] = platform.python_version()
+    return out
+
+
+@cache
+def code_version(repo: str | Path | None = None) -> dict[str, Any]:
+    """Git commit and dirty flag of the source tree (``None`` outside a git checkout)."""
+    cwd = Path(repo) if repo else Path(__file__).resolve().parent
+
+    def git(*args: str) -> str | None:
+        try:
+            res = subprocess.run(
+                ["git", *args], cwd=cwd, capture_output=True, text=True, timeout=10, check=True
+            )
+        except (OSError, subprocess.SubprocessError):
+            return None
+        return res.stdout.strip()
+
+    commit = git("rev-parse", "HEAD")
+    status = git("status", "--porcelain", "--untracked-files=no") if commit else None
+    return {
+        "package_version": package_versions()["hapfid"],
+        "git_commit": commit,
+        "git_dirty": bool(status) if commit else None,
+    }
+
+
+def creation_time() -> str:
+    """ISO-8601 UTC time; ``SOURCE_DATE_EPOCH`` (reproducible builds) wins when set."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    when = (
+        _dt.datetime.fromtimestamp(int(epoch), _dt.UTC)
+        if epoch
+        else _dt.datetime.now(_dt.UTC).replace(microsecond=0)
+    )
+    return when.isoformat()
+
+
+def provenance_record(
+    *,
+    rule: str,
+    inputs: Mapping[str, str | Path | list[str | Path]] | None = None,
+    params: Mapping[str, Any] | None = None,
+    extra: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """Build the provenance record of one output.
+
+    Parameters
+    ----------
+    rule : str
+        The workflow rule (or library entry point) that made the output.
+    inputs : mapping, optional
+        Input name -> path or list of paths; each is hashed (sha256) now.
+    params : mapping, optional
+        The parameters used (JSON-serializable).
+    extra : mapping, optional
+        Anything else worth recording (e.g. a capture's source).
+
+    Returns
+    -------
+    dict
+        JSON-serializable record.
+    """
+    hashed: dict[str, list[dict[str, str]]] = {}
+    for key, value in (inputs or {}).items():
+        paths = value if isinstance(value, list | tuple) else [value]
+        hashed[key] = [{"path": str(p), "sha256": file_sha256(p)} for p in paths]
+    record = {
+        "schema": "hapfid.provenance/1",
+        "rule": rule,
+        "inputs": hashed,
+        "params": _jsonable(dict(params or {})),
+        "code": code_version(),
+        "packages": package_versions(),
+        "created": creation_time(),
+    }
+    if extra:
+        record.update(_jsonable(dict(extra)))
+    return record
+
+
+def sidecar_path(output: str | Path) -> Path:
+    """``fig03_spring.pdf`` -> ``fig03_spring.prov.json`` (one sidecar per output stem)."""
+    p = Path(output)
+    return p.with_name(p.name.split(".")[0] + ".prov.json")
+
+
+def write_sidecar(output: str | Path, record: Mapping[str, Any], files: list[Path]) -> Path:
+    """Write the sidecar of an output stem, listing each produced file with its sha256."""
+    record = dict(record)
+    record["outputs"] = [{"path": str(f), "sha256": file_sha256(f)} for f in files]
+    path = sidecar_path(output)
+    path.write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
+    return path
+
+
+def read_sidecar(output: str | Path) -> dict[str, Any]:
+    """Read the sidecar of an output (figure, table)."""
+    return json.loads(sidecar_path(output).read_text())
+
+
+def _jsonable(obj: Any) -> Any:
+    return json.loads(json.dumps(obj, default=_default))
+
+
+def _default(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"cannot record {type(obj).__name__} in provenance")

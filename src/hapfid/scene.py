@@ -1,0 +1,382 @@
+"""Scenes: the one description of an experiment, shared by theory, simulation and capture.
+
+A scene is a YAML mapping (``config/scenes/*.yaml``) or the same mapping built in code
+(:meth:`Scene.from_dict`). It is validated at the door against
+``workflow/schemas/scene.schema.yaml`` and against each named effect's own parameter schema;
+every refusal names the file, the field and the fix.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import math
+import warnings
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field, replace
+from functools import cache
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import numpy as np
+import yaml
+
+from .effects import REGISTRY, Delay, Effect, EffectError, Sampling, VelocityFilter
+
+__all__ = [
+    "Device",
+    "Environment",
+    "Scene",
+    "SceneError",
+    "StabilityWarning",
+    "load_scene",
+    "scene_schema",
+]
+
+
+class SceneError(ValueError):
+    """A scene is invalid. The message names the source, the field and the fix."""
+
+
+class StabilityWarning(UserWarning):
+    """A scene lies beyond the uncoupled stability boundary K (T/2 + t_d) < b + B."""
+
+
+@cache
+def scene_schema() -> dict[str, Any]:
+    """Return the scene JSON schema (shipped with the package, linked from workflow/schemas)."""
+    text = resources.files("hapfid").joinpath("schemas/scene.schema.yaml").read_text()
+    return yaml.safe_load(text)
+
+
+@dataclass(frozen=True)
+class Device:
+    """The haptic device: mass ``m`` (kg) and viscous damping ``b`` (N s/m)."""
+
+    mass_kg: float
+    damping_Ns_per_m: float
+
+
+@dataclass(frozen=True)
+class Environment:
+    """The virtual environment: spring, damper or spring-damper with ``K`` and ``B``."""
+
+    type: str
+    stiffness_N_per_m: float = 0.0
+    damping_Ns_per_m: float = 0.0
+
+
+_ENV_FIELDS = {
+    "spring": ("stiffness_N_per_m",),
+    "damper": ("damping_Ns_per_m",),
+    "spring_damper": ("stiffness_N_per_m", "damping_Ns_per_m"),
+}
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene. Build with :func:`load_scene` or :meth:`Scene.from_dict`.
+
+    Attributes
+    ----------
+    name, description : str
+        Identifier and free text.
+    device : Device
+    environment : Environment
+    sample_period_s : float
+        The render loop's sample period T.
+    effects : tuple of Effect
+        Exactly the effects the scene names, in the order it names them.
+    excitation : dict
+        Exogenous force settings (defaults filled in).
+    band : dict
+        Analysis band (defaults filled in).
+    source : str
+        Where the scene came from (file path or ``"<dict>"``), for messages and provenance.
+    mapping : dict
+        The scene mapping as given (without variants), for provenance and round trips.
+    """
+
+    name: str
+    description: str
+    device: Device
+    environment: Environment
+    sample_period_s: float
+    effects: tuple[Effect, ...]
+    excitation: dict[str, Any]
+    band: dict[str, Any]
+    source: str = "<dict>"
+    mapping: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    variant_specs: tuple[dict[str, Any], ...] = field(default=(), compare=False, repr=False)
+
+    # --- construction ----------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, mapping: Mapping[str, Any], source: str = "<dict>") -> Scene:
+        """Validate a scene mapping (the same mapping as the YAML) and build the scene.
+
+        Parameters
+        ----------
+        mapping : Mapping
+            The scene, as in ``config/scenes/*.yaml``.
+        source : str, optional
+            Name used in error messages (a file path, or ``"<dict>"``).
+
+        Raises
+        ------
+        SceneError
+            Naming the source, the field and the fix.
+        """
+        if not isinstance(mapping, Mapping):
+            raise SceneError(f"{source}: a scene must be a mapping, got {type(mapping).__name__}")
+        data = copy.deepcopy(dict(mapping))
+        _validate_schema(data, source)
+        variants = tuple(data.pop("variants", []) or [])
+        scene = _build(data, source)
+        return replace(scene, variant_specs=variants)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return the scene mapping (without variants); ``from_dict`` of it is this scene."""
+        return copy.deepcopy(self.mapping)
+
+    def with_values(self, updates: Mapping[str, Any], name: str | None = None) -> Scene:
+        """Return a new scene with dotted-path fields replaced, re-validated.
+
+        Parameters
+        ----------
+        updates : Mapping
+            ``{"effects.delay.delay_s": 0.01, "environment.stiffness_N_per_m": 75}``. Setting
+            ``"effects.NAME"`` to ``None`` removes that effect.
+        name : str, optional
+            Name of the new scene (default: unchanged).
+        """
+        data = self.to_dict()
+        for path, value in updates.items():
+            _set_dotted(data, path, value, self.source)
+        if name is not None:
+            data["name"] = name
+        return Scene.from_dict(data, source=f"{self.source} [{', '.join(updates)}]")
+
+    def variants(self) -> Iterator[tuple[str, Scene]]:
+        """Yield ``(label, scene)`` for each variant; the scene itself if it has none."""
+        if not self.variant_specs:
+            yield self.name, self
+            return
+        for spec in self.variant_specs:
+            yield spec["label"], self.with_values(spec["set"])
+
+    # --- views -------------------------------------------------------------------------
+    def effect(self, name: str) -> Effect | None:
+        """Return the named effect, or ``None`` if the scene does not call for it."""
+        return next((e for e in self.effects if e.name == name), None)
+
+    def has(self, name: str) -> bool:
+        """Whether the scene names effect ``name``."""
+        return self.effect(name) is not None
+
+    @property
+    def effect_names(self) -> tuple[str, ...]:
+        """Names of the scene's effects, in scene order."""
+        return tuple(e.name for e in self.effects)
+
+    @property
+    def is_linear(self) -> bool:
+        """True when every named effect is linear (fast linear-system path applies)."""
+        return all(e.linear for e in self.effects)
+
+    @property
+    def m(self) -> float:
+        """Device mass in kg."""
+        return self.device.mass_kg
+
+    @property
+    def b(self) -> float:
+        """Device damping in N s/m."""
+        return self.device.damping_Ns_per_m
+
+    @property
+    def K(self) -> float:
+        """Virtual stiffness in N/m (0 for a damper)."""
+        return self.environment.stiffness_N_per_m
+
+    @property
+    def B(self) -> float:
+        """Virtual damping in N s/m (0 for a spring)."""
+        return self.environment.damping_Ns_per_m
+
+    @property
+    def cutoff_rad_s(self) -> float:
+        """Velocity-filter cut-off in rad/s; ``inf`` when the scene has no filter."""
+        f = self.effect(VelocityFilter.name)
+        return f.cutoff_rad_s if isinstance(f, VelocityFilter) else math.inf
+
+    @property
+    def delay_s(self) -> float:
+        """External delay t_d in s (0 when the scene has no delay effect)."""
+        d = self.effect(Delay.name)
+        return d.delay_s if isinstance(d, Delay) else 0.0
+
+    @property
+    def total_delay_s(self) -> float:
+        """Total loop delay tau = T/2 (if sampled) + t_d, as in the continuous model."""
+        half = self.sample_period_s / 2.0 if self.has(Sampling.name) else 0.0
+        return half + self.delay_s
+
+    def omega_grid(self) -> np.ndarray:
+        """The scene's log-spaced analysis grid in rad/s."""
+        b = self.band
+        return np.geomspace(b["omega_min_rad_s"], b["omega_max_rad_s"], b["n_points"])
+
+    def sha256(self) -> str:
+        """Hash of the canonical scene mapping (independent of file formatting)."""
+        text = yaml.safe_dump(self.mapping, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
+
+def load_scene(path: str | Path) -> Scene:
+    """Load and validate a scene YAML file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A scene file, e.g. ``config/scenes/fig05_spring_damper.yaml``.
+
+    Returns
+    -------
+    Scene
+
+    Raises
+    ------
+    SceneError
+        If the file is missing, not YAML, or not a valid scene (the message names the file,
+        the field and the fix).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: scene file not found (check the path in config/config.yaml)")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise SceneError(f"{path}: not valid YAML: {exc}") from exc
+    return Scene.from_dict(data if data is not None else {}, source=str(path))
+
+
+# --- validation and building ------------------------------------------------------------
+def _validate_schema(data: dict[str, Any], source: str) -> None:
+    validator = jsonschema.Draft202012Validator(scene_schema())
+    errors = sorted(validator.iter_errors(data), key=lambda e: list(e.absolute_path))
+    if errors:
+        err = errors[0]
+        where = ".".join(str(p) for p in err.absolute_path) or "(top level)"
+        raise SceneError(f"{source}: field {where}: {err.message}{_hint(err)}")
+
+
+def _hint(err: jsonschema.ValidationError) -> str:
+    if err.validator == "required":
+        return " (add it; see workflow/schemas/scene.schema.yaml for its meaning and unit)"
+    if err.validator == "additionalProperties":
+        return " (remove or rename it; names carry their SI unit, e.g. mass_kg)"
+    if err.validator in ("exclusiveMinimum", "minimum"):
+        return f" (must be {'>' if err.validator == 'exclusiveMinimum' else '>='} {err.validator_value})"
+    if err.validator == "enum":
+        return f" (choose one of {err.validator_value})"
+    return ""
+
+
+def _build(data: dict[str, Any], source: str) -> Scene:
+    schema_props = scene_schema()["properties"]
+    env = data["environment"]
+    for needed in _ENV_FIELDS[env["type"]]:
+        if needed not in env:
+            raise SceneError(
+                f"{source}: field environment.{needed} is required for a {env['type']} "
+                "environment (add it, in SI units)"
+            )
+    for extra in set(env) - {"type", *_ENV_FIELDS[env["type"]]}:
+        raise SceneError(
+            f"{source}: field environment.{extra} has no meaning for a {env['type']} "
+            f"environment (remove it, or set environment.type to spring_damper)"
+        )
+    T = float((data.get("render") or {}).get("sample_period_s", 0.001))
+    effects = tuple(_build_effect(n, p, T, source) for n, p in (data.get("effects") or {}).items())
+    scene = Scene(
+        name=data["name"],
+        description=data.get("description", ""),
+        device=Device(**data["device"]),
+        environment=Environment(**env),
+        sample_period_s=T,
+        effects=effects,
+        excitation=_with_defaults(data.get("excitation"), schema_props["excitation"]),
+        band=_with_defaults(data.get("band"), schema_props["band"]),
+        source=source,
+        mapping=data,
+    )
+    _check_consistency(scene)
+    return scene
+
+
+def _build_effect(name: str, params: Any, T: float, source: str) -> Effect:
+    cls = REGISTRY.get(name)
+    if cls is None:
+        raise SceneError(
+            f"{source}: field effects.{name}: unknown effect '{name}' "
+            f"(known effects: {', '.join(sorted(REGISTRY))})"
+        )
+    params = params or {}
+    validator = jsonschema.Draft202012Validator(cls.params_schema)
+    for err in validator.iter_errors(params):
+        where = ".".join(["effects", name, *map(str, err.absolute_path)])
+        raise SceneError(f"{source}: field {where}: {err.message}{_hint(err)}")
+    try:
+        return cls.from_params(params, T)
+    except EffectError as exc:
+        raise SceneError(f"{source}: field {exc}") from exc
+
+
+def _check_consistency(scene: Scene) -> None:
+    src = scene.source
+    band = scene.band
+    if band["omega_max_rad_s"] <= band["omega_min_rad_s"]:
+        raise SceneError(
+            f"{src}: field band.omega_max_rad_s ({band['omega_max_rad_s']}) must exceed "
+            f"band.omega_min_rad_s ({band['omega_min_rad_s']})"
+        )
+    delay = scene.effect(Delay.name)
+    if scene.has(Sampling.name) and isinstance(delay, Delay):
+        try:
+            delay.samples(scene.sample_period_s)
+        except EffectError as exc:
+            raise SceneError(f"{src}: field {exc}") from exc
+    margin = scene.b + scene.B - scene.K * scene.total_delay_s
+    if margin <= 0:
+        warnings.warn(
+            f"{src}: beyond the stability boundary K (T/2 + t_d) < b + B: "
+            f"K tau = {scene.K * scene.total_delay_s:.4g} N s/m >= b + B = "
+            f"{scene.b + scene.B:.4g} N s/m (tau = {scene.total_delay_s:.4g} s); the uncoupled "
+            "display may be unstable",
+            StabilityWarning,
+            stacklevel=4,
+        )
+
+
+def _with_defaults(given: dict[str, Any] | None, schema: dict[str, Any]) -> dict[str, Any]:
+    out = {k: v["default"] for k, v in schema["properties"].items() if "default" in v}
+    out.update(given or {})
+    return out
+
+
+def _set_dotted(data: dict[str, Any], path: str, value: Any, source: str) -> None:
+    keys = path.split(".")
+    node = data
+    for key in keys[:-1]:
+        child = node.get(key)
+        if child is None:
+            child = node[key] = {}
+        if not isinstance(child, dict):
+            raise SceneError(f"{source}: variant path {path}: {key} is not a mapping")
+        node = child
+    if value is None and keys[0] == "effects":
+        node.pop(keys[-1], None)
+    else:
+        node[keys[-1]] = value

@@ -1,0 +1,29 @@
+"""Closed-loop impedance theory: continuous and hybrid models, effective impedances, bandwidths."""
+
+from ._common import PoleWarning
+from .closed_forms import (
+    damper_low_frequency_mass,
+    damping_bandwidth,
+    high_frequency_damping,
+    low_frequency_damping,
+    stability_margin,
+    stiffness_bandwidth,
+)
+from .effective import ORDERS, EffectiveImpedances, effective_impedances, unwrap_phase
+from .impedance import closed_loop_impedance, impedance_function
+
+__all__ = [
+    "ORDERS",
+    "EffectiveImpedances",
+    "PoleWarning",
+    "closed_loop_impedance",
+    "damper_low_frequency_mass",
+    "damping_bandwidth",
+    "effective_impedances",
+    "high_frequency_damping",
+    "impedance_function",
+    "low_frequency_damping",
+    "stability_margin",
+    "stiffness_bandwidth",
+    "unwrap_phase",
+]

@@ -1,0 +1,193 @@
+"""Effective impedances (paper section 3, Fig. 2): a display's Z(jw) as physical primitives.
+
+A force proportional to the n-th derivative of position, ``f = c d^n x / dt^n``, has impedance
+``c (jw)^(n-1)``: its phase is ``(n - 1) 90 deg``. The effective impedance of order n is the
+projection of Z on that direction, normalized by the power of frequency,
+
+    E_n(w) = Re[ Z(jw) (-j)^(n-1) ] / w^(n-1),
+
+so that a positive physical spring, damper, mass, integral or jerk gain reads positive:
+
+=====  =====  ===========================  ==================  ======================
+order  name   meaning                      value               applies for phase
+=====  =====  ===========================  ==================  ======================
+-2     EDIF   double-integral feedback     +w^3 Im Z           [-360, -180] deg
+-1     EIF    integral feedback            -w^2 Re Z           [-270,  -90] deg
+ 0     ES     stiffness                    -w Im Z             [-180,    0] deg
+ 1     ED     damping                      Re Z                [ -90,   90] deg
+ 2     EM     mass                         Im Z / w            [   0,  180] deg
+ 3     EJF    jerk feedback                -Re Z / w^2         [  90,  270] deg
+ 4     ESF    snap feedback                -Im Z / w^3         [ 180,  360] deg
+=====  =====  ===========================  ==================  ======================
+
+The paper prints the same formulas without signs (its ES = w Im Z is -K for a pure spring);
+ours differ from it only by these signs. Every E_n is returned at every frequency (so that
+"delay reduces ED by K tau" reads off ED = Re Z even where ED does not apply, and ED < 0 shows
+where the display generates energy); ``applies`` tells where each one is defined by the phase,
+and ``dominant`` names the order whose direction is nearest the phase.
+
+EIF and EJF (and ES/ESF, EDIF/EM) share a half-plane; only the branch of the *unwrapped*
+phase tells them apart, so the phase is unwrapped robustly (see :func:`unwrap_phase`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ORDERS", "EffectiveImpedances", "effective_impedances", "unwrap_phase"]
+
+#: order n -> (short name, long name, unit)
+ORDERS: dict[int, tuple[str, str, str]] = {
+    -2: ("EDIF", "double-integral feedback", "N/(m s^2)"),
+    -1: ("EIF", "integral feedback", "N/(m s)"),
+    0: ("ES", "stiffness", "N/m"),
+    1: ("ED", "damping", "N s/m"),
+    2: ("EM", "mass", "kg"),
+    3: ("EJF", "jerk feedback", "N s^3/m"),
+    4: ("ESF", "snap feedback", "N s^4/m"),
+}
+_BY_NAME = {name: n for n, (name, _, _) in ORDERS.items()}
+
+
+def phase_range_deg(order: int) -> tuple[float, float]:
+    """Phase interval (deg) over which the effective impedance of ``order`` applies."""
+    return (order - 2) * 90.0, order * 90.0
+
+
+def unwrap_phase(
+    Z: np.ndarray,
+    omega: np.ndarray,
+    evaluate: Callable[[np.ndarray], np.ndarray] | None = None,
+    *,
+    max_step_rad: float = np.pi / 6,
+    max_depth: int = 12,
+) -> np.ndarray:
+    """Unwrapped phase of ``Z`` along increasing ``omega``, anchored at the lowest frequency.
+
+    Parameters
+    ----------
+    Z : ndarray of complex
+        Impedance samples at ``omega`` (1-D, ``omega`` strictly increasing).
+    omega : ndarray
+        Angular frequencies in rad/s.
+    evaluate : callable, optional
+        ``omega -> Z``. When given (theory curves), intervals whose wrapped phase step exceeds
+        ``max_step_rad`` are refined by bisection (up to ``max_depth`` levels) before
+        unwrapping, so coarse grids and large delays do not lose branches. Without it (data),
+        ``np.unwrap`` is applied to the samples as they are.
+    max_step_rad, max_depth
+        Refinement controls.
+
+    Returns
+    -------
+    ndarray
+        Phase in rad; the value at the lowest frequency lies in (-pi, pi].
+    """
+    Z = np.asarray(Z, dtype=complex)
+    w = np.asarray(omega, dtype=float)
+    if Z.ndim != 1 or Z.shape != w.shape:
+        raise ValueError(f"Z and omega must be 1-D of one shape, got {Z.shape} and {w.shape}")
+    if Z.size == 0:
+        return np.zeros(0)
+    if Z.size > 1 and np.any(np.diff(w) <= 0):
+        raise ValueError("omega must be strictly increasing to unwrap the phase")
+    if evaluate is None:
+        return np.unwrap(np.angle(Z))
+    return _refined_unwrap(Z, w, evaluate, max_step_rad, max_depth)
+
+
+def _refined_unwrap(Z, w, evaluate, max_step, depth):
+    # Insert points where the wrapped step is large; the final dense grid is unwrapped and
+    # the original points picked back out (their indices are tracked through insertion).
+    grid_w, grid_z = w, Z
+    for _ in range(depth):
+        steps = np.abs(np.angle(grid_z[1:] / grid_z[:-1]))
+        bad = np.flatnonzero(steps > max_step)
+        if bad.size == 0:
+            break
+        lo, hi = grid_w[bad], grid_w[bad + 1]
+        mid = np.where(lo > 0, np.sqrt(np.abs(lo * hi)), 0.5 * (lo + hi))
+        mid = np.where((lo > 0) & (hi > 0), mid, 0.5 * (lo + hi))
+        grid_w = np.insert(grid_w, bad + 1, mid)
+        grid_z = np.insert(grid_z, bad + 1, evaluate(mid))
+    phase = np.unwrap(np.angle(grid_z))
+    return phase[np.searchsorted(grid_w, w)]
+
+
+@dataclass(frozen=True)
+class EffectiveImpedances:
+    """Effective impedances of an impedance on a frequency grid.
+
+    Attributes
+    ----------
+    omega : ndarray
+        Angular frequencies in rad/s.
+    phase_deg : ndarray
+        Unwrapped phase of Z in degrees.
+    values : dict[str, ndarray]
+        Effective impedance by short name (``"ES"``, ``"ED"``, ...), at every frequency.
+    """
+
+    omega: np.ndarray
+    phase_deg: np.ndarray
+    values: dict[str, np.ndarray]
+
+    def __getattr__(self, name: str) -> np.ndarray:
+        values = object.__getattribute__(self, "values")
+        if name in values:
+            return values[name]
+        raise AttributeError(name)
+
+    def applies(self, name: str) -> np.ndarray:
+        """Boolean mask of the frequencies where ``name`` is defined by the phase."""
+        lo, hi = phase_range_deg(_BY_NAME[name])
+        return (self.phase_deg >= lo) & (self.phase_deg <= hi)
+
+    @property
+    def dominant(self) -> np.ndarray:
+        """Name of the order whose phase direction ``(n - 1) 90 deg`` is nearest the phase."""
+        n = np.clip(np.rint(self.phase_deg / 90.0) + 1, min(ORDERS), max(ORDERS)).astype(int)
+        names = np.array([ORDERS[k][0] for k in sorted(ORDERS)])
+        return names[n - min(ORDERS)]
+
+    def where_applies(self, name: str) -> np.ndarray:
+        """The values of ``name`` where it applies, NaN elsewhere (for plotting)."""
+        return np.where(self.applies(name), self.values[name], np.nan)
+
+
+def effective_impedances(
+    Z: np.ndarray,
+    omega: np.ndarray,
+    *,
+    phase_rad: np.ndarray | None = None,
+    evaluate: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> EffectiveImpedances:
+    """Effective stiffness, damping, mass, integral and jerk feedback (and higher) of ``Z``.
+
+    Parameters
+    ----------
+    Z : ndarray of complex
+        Impedance at ``omega`` (N s/m), theory or estimate.
+    omega : ndarray
+        Strictly increasing, positive angular frequencies in rad/s.
+    phase_rad : ndarray, optional
+        Unwrapped phase if already known; otherwise computed by :func:`unwrap_phase`.
+    evaluate : callable, optional
+        ``omega -> Z`` for robust phase refinement (theory curves).
+
+    Returns
+    -------
+    EffectiveImpedances
+    """
+    Z = np.asarray(Z, dtype=complex)
+    w = np.asarray(omega, dtype=float)
+    if np.any(w <= 0):
+        raise ValueError("effective impedances need omega > 0 (they divide by powers of omega)")
+    phase = unwrap_phase(Z, w, evaluate) if phase_rad is None else np.asarray(phase_rad)
+    values = {
+        name: np.real(Z * (-1j) ** (n - 1)) / w ** (n - 1) for n, (name, _, _) in ORDERS.items()
+    }
+    return EffectiveImpedances(omega=w, phase_deg=np.degrees(phase), values=values)

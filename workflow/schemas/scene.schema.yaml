@@ -1,0 +1,1 @@
+../../src/hapfid/schemas/scene.schema.yaml

@@ -164,7 +164,15 @@ class Scene:
             yield self.name, self
             return
         for spec in self.variant_specs:
-            yield spec["label"], self.with_values(spec["set"])
+            name = f"{self.name}-{spec['id']}" if "id" in spec else None
+            yield spec["label"], self.with_values(spec["set"], name=name)
+
+    def variant(self, name: str) -> Scene:
+        """Return the variant scene called ``name`` (``"{base}-{id}"``) or the scene itself."""
+        for _, scene in self.variants():
+            if scene.name == name:
+                return scene
+        raise SceneError(f"{self.source}: no variant named {name!r} (ids give '{self.name}-ID')")
 
     # --- views -------------------------------------------------------------------------
     def effect(self, name: str) -> Effect | None:

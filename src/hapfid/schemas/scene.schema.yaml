@@ -155,6 +155,12 @@ properties:
         label:
           type: string
           description: Legend label of the variant.
+        id:
+          type: string
+          pattern: "^[a-z0-9_]+$"
+          description: >
+            Optional short id; the variant scene is then named "{name}-{id}" (its captures live
+            in data/captures/{name}-{id}/). Without an id the variant keeps the base name.
         set:
           type: object
           description: Dotted field path -> new value.

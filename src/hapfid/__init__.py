@@ -1,4 +1,4 @@
-"""hapfid: how accurately does a haptic display render what it was asked to?
+"""hapfid: how accurately a haptic display renders what it was asked to render.
 
 Reproduces Colonnese, Siu, Abbott and Okamura, "Rendered and Characterized Closed-Loop
 Accuracy of Impedance-Type Haptic Displays" (IEEE ToH 2015) as a library and a workflow.

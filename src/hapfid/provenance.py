@@ -118,6 +118,7 @@ def provenance_record(
     -------
     dict
         JSON-serializable record.
+
     """
     hashed: dict[str, list[dict[str, str]]] = {}
     for key, value in (inputs or {}).items():

@@ -97,6 +97,7 @@ class Scene:
         Where the scene came from (file path or ``"<dict>"``), for messages and provenance.
     mapping : dict
         The scene mapping as given (without variants), for provenance and round trips.
+
     """
 
     name: str
@@ -127,6 +128,7 @@ class Scene:
         ------
         SceneError
             Naming the source, the field and the fix.
+
         """
         if not isinstance(mapping, Mapping):
             raise SceneError(f"{source}: a scene must be a mapping, got {type(mapping).__name__}")
@@ -150,6 +152,7 @@ class Scene:
             ``"effects.NAME"`` to ``None`` removes that effect.
         name : str, optional
             Name of the new scene (default: unchanged).
+
         """
         data = self.to_dict()
         for path, value in updates.items():
@@ -259,6 +262,7 @@ def load_scene(path: str | Path) -> Scene:
     SceneError
         If the file is missing, not YAML, or not a valid scene (the message names the file,
         the field and the fix).
+
     """
     path = Path(path)
     if not path.is_file():
@@ -286,7 +290,8 @@ def _hint(err: jsonschema.ValidationError) -> str:
     if err.validator == "additionalProperties":
         return " (remove or rename it; names carry their SI unit, e.g. mass_kg)"
     if err.validator in ("exclusiveMinimum", "minimum"):
-        return f" (must be {'>' if err.validator == 'exclusiveMinimum' else '>='} {err.validator_value})"
+        op = ">" if err.validator == "exclusiveMinimum" else ">="
+        return f" (must be {op} {err.validator_value})"
     if err.validator == "enum":
         return f" (choose one of {err.validator_value})"
     return ""

@@ -35,6 +35,7 @@ def write_table(
         Caption for the LaTeX table and a heading line for the Markdown.
     float_format : str
         Format of floats in the Markdown and LaTeX renderings.
+
     """
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)

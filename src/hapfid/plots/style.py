@@ -53,6 +53,7 @@ def save_figure(fig: plt.Figure, stem: str | Path, provenance: Mapping[str, Any]
     -------
     list of Path
         The PDF, the PNG and the sidecar.
+
     """
     stem = Path(stem)
     stem.parent.mkdir(parents=True, exist_ok=True)

@@ -27,6 +27,7 @@ def continuous_impedance(scene: Scene, omega: np.ndarray | float) -> np.ndarray:
     Parameters
     ----------
     scene : Scene
+        The display; only the effects it names are modelled.
     omega : array_like
         Angular frequencies in rad/s, any shape; negative values give the conjugate.
 
@@ -35,6 +36,7 @@ def continuous_impedance(scene: Scene, omega: np.ndarray | float) -> np.ndarray:
     ndarray of complex
         Z(j omega) in N s/m, the shape of ``omega``. At ``omega = 0`` a spring gives ``inf``
         (with a :class:`~hapfid.theory.PoleWarning`).
+
     """
     w = as_omega(omega)
     warn_excluded_effects(scene)

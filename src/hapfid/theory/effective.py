@@ -37,7 +37,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ORDERS", "EffectiveImpedances", "effective_impedances", "unwrap_phase"]
+__all__ = [
+    "ORDERS",
+    "EffectiveImpedances",
+    "effective_impedances",
+    "phase_range_deg",
+    "unwrap_phase",
+]
 
 #: order n -> (short name, long name, unit)
 ORDERS: dict[int, tuple[str, str, str]] = {
@@ -85,6 +91,7 @@ def unwrap_phase(
     -------
     ndarray
         Phase in rad; the value at the lowest frequency lies in (-pi, pi].
+
     """
     Z = np.asarray(Z, dtype=complex)
     w = np.asarray(omega, dtype=float)
@@ -129,6 +136,7 @@ class EffectiveImpedances:
         Unwrapped phase of Z in degrees.
     values : dict[str, ndarray]
         Effective impedance by short name (``"ES"``, ``"ED"``, ...), at every frequency.
+
     """
 
     omega: np.ndarray
@@ -153,9 +161,13 @@ class EffectiveImpedances:
         names = np.array([ORDERS[k][0] for k in sorted(ORDERS)])
         return names[n - min(ORDERS)]
 
-    def where_applies(self, name: str) -> np.ndarray:
-        """The values of ``name`` where it applies, NaN elsewhere (for plotting)."""
-        return np.where(self.applies(name), self.values[name], np.nan)
+    def where_applies(self, name: str, fill: float = np.nan) -> np.ndarray:
+        """The values of ``name`` where it applies and ``fill`` elsewhere.
+
+        ``fill=0`` draws it as the paper does ("ES drops to zero" above w_s*); the default NaN
+        leaves gaps.
+        """
+        return np.where(self.applies(name), self.values[name], fill)
 
 
 def effective_impedances(
@@ -181,6 +193,7 @@ def effective_impedances(
     Returns
     -------
     EffectiveImpedances
+
     """
     Z = np.asarray(Z, dtype=complex)
     w = np.asarray(omega, dtype=float)

@@ -106,6 +106,7 @@ def hybrid_impedance(
     -------
     ndarray of complex
         Z in N s/m, the shape of ``omega``.
+
     """
     if not scene.has(Sampling.name):
         raise SceneError(

@@ -51,6 +51,7 @@ def closed_loop_impedance(
     ...     "stiffness_N_per_m": 10}})
     >>> complex(hapfid.closed_loop_impedance(s, 10.0))
     (0.1+0j)
+
     """
     if model == "continuous":
         return continuous_impedance(scene, omega)

@@ -1,0 +1,117 @@
+"""Bode and effective-impedance panels: the layout every impedance figure shares.
+
+Left column: |Z| and the unwrapped phase of Z, then the higher-order effective impedances
+(EIF, EJF) where they apply. Right column: effective stiffness, damping and mass. ES and EM
+are drawn where the phase makes them apply and as zero elsewhere, as the paper draws them
+("ES drops to zero above w_s*"); ED is drawn at every frequency (ED = Re Z), so that the
+energy-generating regions where it is negative are visible.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ..theory.effective import EffectiveImpedances
+from .style import apply_style
+
+__all__ = ["Curve", "Mark", "bode_effective_figure"]
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One impedance drawn on every panel."""
+
+    label: str
+    Z: np.ndarray
+    effective: EffectiveImpedances
+    linestyle: str = "-"
+    color: str | None = None
+    band: tuple[np.ndarray, np.ndarray] | None = None  # (lower, upper) |Z| error band
+
+
+@dataclass(frozen=True)
+class Mark:
+    """A frequency marked on every panel (bandwidths, cut-offs, Nyquist)."""
+
+    omega_rad_s: float
+    label: str
+    color: str | None = None
+    kind: str = ""
+
+
+_PANELS = (("mag", 0, 0), ("phase", 1, 0), ("high", 2, 0), ("ES", 0, 1), ("ED", 1, 1), ("EM", 2, 1))
+
+
+def bode_effective_figure(
+    curves: Sequence[Curve], marks: Sequence[Mark] = (), title: str = ""
+) -> plt.Figure:
+    """Draw Bode magnitude, phase and the effective impedances of ``curves``.
+
+    Parameters
+    ----------
+    curves : sequence of Curve
+        Impedances on one frequency grid each (their ``effective.omega``).
+    marks : sequence of Mark
+        Frequencies marked with a dashed vertical line on every panel.
+    title : str
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    """
+    apply_style()
+    fig, axes = plt.subplots(3, 2, figsize=(7.2, 6.4), sharex=True, layout="constrained")
+    ax = {name: axes[r, c] for name, r, c in _PANELS}
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for i, curve in enumerate(curves):
+        color = curve.color or colors[i % len(colors)]
+        eff, w = curve.effective, curve.effective.omega
+        style = {"color": color, "linestyle": curve.linestyle}
+        ax["mag"].loglog(w, np.abs(curve.Z), label=curve.label, **style)
+        if curve.band is not None:
+            ax["mag"].fill_between(w, *curve.band, color=color, alpha=0.2, linewidth=0)
+        ax["phase"].semilogx(w, eff.phase_deg, **style)
+        ax["ES"].semilogx(w, eff.where_applies("ES", fill=0.0), **style)
+        ax["ED"].semilogx(w, eff.ED, **style)
+        ax["EM"].semilogx(w, eff.where_applies("EM", fill=0.0), **style)
+        for name, ls in (("EIF", ":"), ("EJF", "-")):
+            values = eff.where_applies(name)
+            if np.any(np.isfinite(values)):
+                ax["high"].semilogx(w, values, color=color, linestyle=ls, label=f"{name}")
+    _draw_marks(axes.ravel(), marks)
+    ax["mag"].set_ylabel("|Z| (N s/m)")
+    ax["phase"].set_ylabel("phase of Z (deg)")
+    ax["phase"].yaxis.set_major_locator(plt.MultipleLocator(90))
+    ax["high"].set_ylabel("EIF (N/(m s)), EJF (N s$^3$/m)")
+    ax["ES"].set_ylabel("ES (N/m)")
+    ax["ED"].set_ylabel("ED (N s/m)")
+    ax["ED"].axhline(0.0, color="0.4", linewidth=0.6)
+    ax["EM"].set_ylabel("EM (kg)")
+    for a in axes[-1]:
+        a.set_xlabel("frequency (rad/s)")
+    ax["mag"].legend(loc="best")
+    if not ax["high"].lines:
+        ax["high"].text(0.5, 0.5, "no EIF / EJF in band", transform=ax["high"].transAxes,
+                        ha="center", va="center", color="0.4")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _draw_marks(axes: Sequence[plt.Axes], marks: Sequence[Mark]) -> None:
+    for mark in marks:
+        if not np.isfinite(mark.omega_rad_s):
+            continue
+        for a in axes:
+            a.axvline(mark.omega_rad_s, color=mark.color or "0.3", linestyle="--", linewidth=0.7)
+        top = axes[0]
+        top.annotate(
+            mark.label, (mark.omega_rad_s, 1.0), xycoords=("data", "axes fraction"),
+            rotation=90, va="top", ha="right", fontsize=6, color=mark.color or "0.3",
+        )

@@ -43,12 +43,17 @@ def continuous_impedance(scene: Scene, omega: np.ndarray | float) -> np.ndarray:
     warn_if_at_pole(scene, w)
     s = 1j * w
     T = scene.sample_period_s
-    feedback = np.ones_like(s)
-    velocity = np.ones_like(s)
+    feedback: np.ndarray | float = 1.0
+    velocity: np.ndarray | float = 1.0
     for effect in scene.effects:
         if effect.impedance_role == "factor":
             feedback = feedback * effect.feedback_factor(s, T)
             velocity = velocity * effect.velocity_factor(s)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        spring = np.where(w == 0, np.inf, scene.K / np.where(w == 0, 1.0, s)) if scene.K else 0.0
+    spring: np.ndarray | float = 0.0
+    if scene.K:
+        at_pole = w == 0
+        if at_pole.any():  # K / s is inf at s = 0; keep the warning already issued clean
+            spring = np.where(at_pole, np.inf, scene.K / np.where(at_pole, 1.0, s))
+        else:
+            spring = scene.K / s
     return scene.m * s + scene.b + feedback * (spring + scene.B * velocity)

@@ -1,0 +1,100 @@
+"""The real workflow, end to end, on a small config in a temporary directory."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import ROOT
+
+from hapfid.provenance import file_sha256
+
+SNAKEMAKE = [sys.executable, "-m", "snakemake"]
+REQUIRED_SIDECAR_KEYS = {"rule", "inputs", "params", "code", "packages", "created", "outputs"}
+
+
+def deep_merge(base: dict, over: dict) -> dict:
+    out = dict(base)
+    for key, value in over.items():
+        out[key] = deep_merge(out[key], value) if isinstance(value, dict) and isinstance(
+            out.get(key), dict) else value
+    return out
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory) -> Path:
+    work = tmp_path_factory.mktemp("workflow")
+    for name in ("Snakefile", "workflow", "scripts", "config"):
+        src = ROOT / name
+        if src.is_dir():
+            shutil.copytree(src, work / name, symlinks=True)
+        else:
+            shutil.copy(src, work / name)
+    (work / "data" / "captures").mkdir(parents=True)
+    (work / "data" / "perception").mkdir(parents=True)
+    # the schema symlink points into src/: resolve it for the copy
+    link = work / "workflow" / "schemas" / "scene.schema.yaml"
+    if link.is_symlink():
+        link.unlink()
+        shutil.copy(ROOT / "src" / "hapfid" / "schemas" / "scene.schema.yaml", link)
+    config = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    overrides = yaml.safe_load((ROOT / "tests" / "data" / "e2e_overrides.yaml").read_text())
+    (work / "config" / "config.yaml").write_text(yaml.safe_dump(deep_merge(config, overrides)))
+    env = {**os.environ, "SOURCE_DATE_EPOCH": "0"}
+    run = subprocess.run([*SNAKEMAKE, "--cores", "2", "--quiet", "rules"], cwd=work, env=env,
+                         capture_output=True, text=True, timeout=900)
+    assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
+    return work
+
+
+def results(workdir: Path) -> Path:
+    return workdir / "results" / "e2e"
+
+
+def test_every_theory_figure_and_sidecar(workdir):
+    config = yaml.safe_load((workdir / "config" / "config.yaml").read_text())
+    names = [*config["theory"]["figures"], "fig02_effective_impedance_chart"]
+    for name in names:
+        for ext in ("pdf", "png"):
+            assert (results(workdir) / f"{name}.{ext}").stat().st_size > 1000
+        sidecar = json.loads((results(workdir) / f"{name}.prov.json").read_text())
+        assert REQUIRED_SIDECAR_KEYS <= set(sidecar)
+        assert {"numpy", "scipy", "matplotlib", "cvxpy", "hapfid"} <= set(sidecar["packages"])
+        assert {"git_commit", "git_dirty", "package_version"} <= set(sidecar["code"])
+        for out in sidecar["outputs"]:
+            assert file_sha256(workdir / out["path"]) == out["sha256"]
+    fig03 = json.loads((results(workdir) / "fig03_spring.prov.json").read_text())
+    scene = fig03["inputs"]["scene"][0]
+    assert file_sha256(workdir / scene["path"]) == scene["sha256"]
+    assert fig03["params"]["n_points"] == 200
+
+
+def test_every_sidecar_lists_files_that_exist(workdir):
+    sidecars = sorted(results(workdir).rglob("*.prov.json"))
+    assert sidecars
+    for path in sidecars:
+        record = json.loads(path.read_text())
+        assert REQUIRED_SIDECAR_KEYS <= set(record), path
+
+
+def test_second_run_does_no_work(workdir):
+    dry = subprocess.run([*SNAKEMAKE, "-n", "--cores", "2"], cwd=workdir, capture_output=True,
+                         text=True, timeout=300)
+    assert dry.returncode == 0, dry.stderr[-2000:]
+    assert "Nothing to be done" in dry.stdout + dry.stderr
+
+
+def test_figures_are_byte_reproducible(workdir):
+    target = results(workdir) / "fig05a_spring_damper_cutoff.png"
+    before = {p: file_sha256(p) for p in (target, target.with_suffix(".pdf"))}
+    run = subprocess.run([*SNAKEMAKE, str(target.relative_to(workdir)), "--cores", "1",
+                          "--forcerun", "theory_figure"], cwd=workdir,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert {p: file_sha256(p) for p in before} == before

@@ -69,6 +69,7 @@ def bode_effective_figure(
     fig, axes = plt.subplots(3, 2, figsize=(7.2, 6.4), sharex=True, layout="constrained")
     ax = {name: axes[r, c] for name, r, c in _PANELS}
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    any_high_order = False
     for i, curve in enumerate(curves):
         color = curve.color or colors[i % len(colors)]
         eff, w = curve.effective, curve.effective.omega
@@ -83,6 +84,7 @@ def bode_effective_figure(
         for name, ls in (("EIF", ":"), ("EJF", "-")):
             values = eff.where_applies(name)
             if np.any(np.isfinite(values)):
+                any_high_order = True
                 ax["high"].semilogx(w, values, color=color, linestyle=ls, label=f"{name}")
     _draw_marks(axes.ravel(), marks)
     ax["mag"].set_ylabel("|Z| (N s/m)")
@@ -95,8 +97,9 @@ def bode_effective_figure(
     ax["EM"].set_ylabel("EM (kg)")
     for a in axes[-1]:
         a.set_xlabel("frequency (rad/s)")
-    ax["mag"].legend(loc="best")
-    if not ax["high"].lines:
+    fig.legend(*ax["mag"].get_legend_handles_labels(), loc="outside lower center",
+               ncol=min(len(curves), 4), frameon=False)
+    if not any_high_order:
         ax["high"].text(0.5, 0.5, "no EIF / EJF in band", transform=ax["high"].transAxes,
                         ha="center", va="center", color="0.4")
     if title:

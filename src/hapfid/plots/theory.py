@@ -53,8 +53,8 @@ def scene_summary(scene: Scene) -> str:
     parts += [f"B = {scene.B:g} N s/m"] if env.type != "spring" else []
     device = f"m = {scene.m * 1e3:g} g, b = {scene.b:g} N s/m"
     effects = ", ".join(scene.effect_names) or "ideal"
-    return f"{scene.name}: {env.type} {', '.join(parts)}; {device}; T = " \
-        f"{scene.sample_period_s * 1e3:g} ms; effects: {effects}"
+    return (f"{scene.name}\n{env.type} {', '.join(parts)}; {device}; "
+            f"T = {scene.sample_period_s * 1e3:g} ms; effects: {effects}")
 
 
 def theory_curves(

@@ -6,7 +6,9 @@ Accuracy of Impedance-Type Haptic Displays" (IEEE ToH 2015) as a library and a w
 
 from importlib.metadata import PackageNotFoundError, version
 
+from .logs import Capture, CaptureError, read_capture, write_capture
 from .scene import Scene, SceneError, StabilityWarning, load_scene
+from .simulation import simulate
 from .theory import (
     EffectiveImpedances,
     PoleWarning,
@@ -21,6 +23,8 @@ except PackageNotFoundError:  # running from a source tree without installing
     __version__ = "0.0.0+unknown"
 
 __all__ = [
+    "Capture",
+    "CaptureError",
     "EffectiveImpedances",
     "PoleWarning",
     "Scene",
@@ -30,5 +34,8 @@ __all__ = [
     "closed_loop_impedance",
     "effective_impedances",
     "load_scene",
+    "read_capture",
+    "simulate",
     "unwrap_phase",
+    "write_capture",
 ]

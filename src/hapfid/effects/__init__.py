@@ -6,12 +6,30 @@ its class; :func:`register` adds one (the simulator registers its simulation-onl
 
 from __future__ import annotations
 
-from .base import Effect, EffectError
+from .base import Effect, EffectError, SimContext, Stage
 from .delay import Delay
+from .friction import CoulombFriction
+from .noise import SensorNoise
+from .quantization import Quantization
 from .sampling import Sampling
+from .saturation import Saturation
 from .velocity_filter import VelocityFilter
 
-__all__ = ["REGISTRY", "Delay", "Effect", "EffectError", "Sampling", "VelocityFilter", "register"]
+__all__ = [
+    "REGISTRY",
+    "CoulombFriction",
+    "Delay",
+    "Effect",
+    "EffectError",
+    "Quantization",
+    "Sampling",
+    "Saturation",
+    "SensorNoise",
+    "SimContext",
+    "Stage",
+    "VelocityFilter",
+    "register",
+]
 
 REGISTRY: dict[str, type[Effect]] = {}
 
@@ -24,5 +42,7 @@ def register(cls: type[Effect]) -> type[Effect]:
     return cls
 
 
-for _cls in (Sampling, VelocityFilter, Delay):
+# Theory effects first, then the simulation-only ones.
+_BUILTIN = (Sampling, VelocityFilter, Delay, SensorNoise, Quantization, CoulombFriction, Saturation)
+for _cls in _BUILTIN:
     register(_cls)

@@ -12,20 +12,57 @@ diagram are assembled from the same list and cannot disagree about what a scene 
   additive and leaves the impedance unchanged (``"none"``, e.g. sensor noise), or is
   nonlinear and cannot be represented by a linear impedance (``"excluded"``).
 
-Simulation steps and diagram blocks are added by the simulator and diagram modules through
-the same classes.
+* ``stage``, ``coefficients``, ``disturbance``, ``stepper``: its place and step in the
+  time-domain simulation (:mod:`hapfid.simulate`): the signal it acts on in the sampled loop,
+  its transfer function there (linear path), an additive sequence (sensor noise), and a
+  stateful per-sample map (sample-by-sample path).
+
+Diagram blocks are added by the diagram module through the same classes.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-__all__ = ["Effect", "EffectError"]
+__all__ = ["Effect", "EffectError", "SimContext", "Stage", "number_param_schema"]
 
 ImpedanceRole = Literal["factor", "none", "excluded"]
+#: Where an effect acts in the sampled loop, in signal order: on the measured position
+#: (``sensor``), on the velocity estimate (``velocity``), on the virtual-environment force
+#: (``feedback``), on the actuator command (``actuator``) or inside the device (``plant``).
+Stage = Literal["sensor", "velocity", "feedback", "actuator", "plant"]
+
+
+@dataclass(frozen=True)
+class SimContext:
+    """What an effect's simulation hooks may use: the clock, the run length, the device.
+
+    ``rng`` is the effect's own generator (spawned from the run seed), so each random effect
+    draws the same sequence on the linear and the sample-by-sample path.
+    """
+
+    sample_period_s: float
+    n_samples: int
+    mass_kg: float
+    damping_Ns_per_m: float
+    rng: np.random.Generator
+
+
+def number_param_schema(field: str, description: str, bound: str = "minimum") -> dict[str, Any]:
+    """Parameter schema of an effect with one required number ``field`` bounded below by 0.
+
+    ``bound`` is ``"minimum"`` (>= 0) or ``"exclusiveMinimum"`` (> 0).
+    """
+    return {
+        "type": "object",
+        "additionalProperties": False,
+        "required": [field],
+        "properties": {field: {"type": "number", bound: 0, "description": description}},
+    }
 
 
 class EffectError(ValueError):
@@ -39,6 +76,7 @@ class Effect:
     name: ClassVar[str] = ""
     linear: ClassVar[bool] = True
     impedance_role: ClassVar[ImpedanceRole] = "factor"
+    stage: ClassVar[Stage] = "feedback"
     #: JSON schema of the effect's parameter mapping (validated at the door).
     params_schema: ClassVar[dict[str, Any]] = {
         "type": "object",
@@ -56,6 +94,7 @@ class Effect:
             The effect's mapping from the scene (already schema-validated).
         sample_period_s : float
             The render loop's sample period T, for effects whose meaning depends on it.
+
         """
         return cls(**params)
 
@@ -80,3 +119,29 @@ class Effect:
     def velocity_factor_z(self, z: np.ndarray, sample_period_s: float) -> np.ndarray | float:
         """Factor on the discrete velocity estimate (after the backward difference)."""
         return 1.0
+
+    # --- time-domain simulation (hapfid.simulate) ------------------------------------------
+    def coefficients(self, sample_period_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Linear path: the effect on its stage signal as ``(num, den)`` in powers of ``z^-1``.
+
+        Evaluated at ``z = exp(j omega T)`` it equals ``feedback_factor_z`` (feedback stage)
+        or ``velocity_factor_z`` (velocity stage); a test holds every effect to that.
+        """
+        return np.ones(1), np.ones(1)
+
+    def disturbance(self, ctx: SimContext) -> np.ndarray | None:
+        """Linear path: a sequence added to the stage signal (one value per sample), or None."""
+        return None
+
+    def stepper(self, ctx: SimContext) -> Callable[..., Any]:
+        """Sample-by-sample path: a stateful map called once per sample, in sample order.
+
+        On the sensor, velocity, feedback and actuator stages it maps the stage signal
+        (a float) to its new value; on the plant stage it is ``(x, v, force) -> (x, v)``,
+        advancing the device over one sample with ``force`` held.
+        """
+        return _identity
+
+
+def _identity(value: float) -> float:
+    return value

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from .base import Effect, EffectError
+from .base import Effect, EffectError, SimContext, Stage, number_param_schema
 
 __all__ = ["Delay"]
 
@@ -22,14 +24,10 @@ class Delay(Effect):
     """
 
     name: ClassVar[str] = "delay"
-    params_schema: ClassVar[dict[str, Any]] = {
-        "type": "object",
-        "additionalProperties": False,
-        "required": ["delay_s"],
-        "properties": {
-            "delay_s": {"type": "number", "minimum": 0, "description": "External delay t_d in s."}
-        },
-    }
+    stage: ClassVar[Stage] = "feedback"
+    params_schema: ClassVar[dict[str, Any]] = number_param_schema(
+        "delay_s", "External delay t_d in s."
+    )
 
     delay_s: float
 
@@ -59,3 +57,23 @@ class Delay(Effect):
     def feedback_factor_z(self, z: np.ndarray, sample_period_s: float) -> np.ndarray:
         """Discrete delay ``z^-k`` (eq. 24)."""
         return z ** (-self.samples(sample_period_s))
+
+    def coefficients(self, sample_period_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """``z^-k`` as a numerator with ``k`` leading zeros."""
+        num = np.zeros(self.samples(sample_period_s) + 1)
+        num[-1] = 1.0
+        return num, np.ones(1)
+
+    def stepper(self, ctx: SimContext) -> Callable[[float], float]:
+        """A ring buffer of ``k`` samples, initially zero force (the display starts at rest)."""
+        k = self.samples(ctx.sample_period_s)
+        if k == 0:
+            return super().stepper(ctx)
+        line = deque([0.0] * k, maxlen=k)
+
+        def step(u: float) -> float:
+            out = line[0]
+            line.append(u)
+            return out
+
+        return step

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
 
-from .base import Effect
+from .base import Effect, SimContext, Stage
 
 __all__ = ["Sampling"]
 
@@ -23,6 +24,7 @@ class Sampling(Effect):
     """
 
     name: ClassVar[str] = "sampling"
+    stage: ClassVar[Stage] = "velocity"
 
     def feedback_factor(self, s: np.ndarray, sample_period_s: float) -> np.ndarray:
         """Half-sample delay ``exp(-s T / 2)`` of the sample-and-hold pair."""
@@ -31,3 +33,19 @@ class Sampling(Effect):
     def velocity_factor_z(self, z: np.ndarray, sample_period_s: float) -> np.ndarray:
         """Backward difference ``(z - 1) / (T z)`` replacing the derivative (eq. 22)."""
         return (1.0 - 1.0 / z) / sample_period_s
+
+    def coefficients(self, sample_period_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Backward difference ``(1 - z^-1) / T`` on the sampled position."""
+        return np.array([1.0, -1.0]) / sample_period_s, np.ones(1)
+
+    def stepper(self, ctx: SimContext) -> Callable[[float], float]:
+        """Backward difference of successive samples; the display starts at rest."""
+        T = ctx.sample_period_s
+        last = [0.0]
+
+        def step(x: float) -> float:
+            v = (x - last[0]) / T
+            last[0] = x
+            return v
+
+        return step

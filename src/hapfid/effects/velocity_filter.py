@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
 
-from .base import Effect, EffectError
+from .base import Effect, EffectError, SimContext, Stage
 
 __all__ = ["VelocityFilter"]
 
@@ -23,6 +24,7 @@ class VelocityFilter(Effect):
     """
 
     name: ClassVar[str] = "velocity_filter"
+    stage: ClassVar[Stage] = "velocity"
     params_schema: ClassVar[dict[str, Any]] = {
         "type": "object",
         "additionalProperties": False,
@@ -64,3 +66,19 @@ class VelocityFilter(Effect):
         """Discrete low-pass of eq. 23, written in ``1/z`` to stay finite for large ``|z|``."""
         a = math.exp(-self.cutoff_rad_s * sample_period_s)
         return (1.0 - a) / (1.0 - a / z)
+
+    def coefficients(self, sample_period_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 23 in powers of ``z^-1``: ``(1 - a) / (1 - a z^-1)``."""
+        a = math.exp(-self.cutoff_rad_s * sample_period_s)
+        return np.array([1.0 - a]), np.array([1.0, -a])
+
+    def stepper(self, ctx: SimContext) -> Callable[[float], float]:
+        """``y_k = a y_{k-1} + (1 - a) u_k``, starting from rest."""
+        a = math.exp(-self.cutoff_rad_s * ctx.sample_period_s)
+        state = [0.0]
+
+        def step(u: float) -> float:
+            state[0] = a * state[0] + (1.0 - a) * u
+            return state[0]
+
+        return step

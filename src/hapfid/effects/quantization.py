@@ -1,0 +1,38 @@
+"""Encoder quantization of the measured position."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from .base import Effect, SimContext, Stage, number_param_schema
+
+__all__ = ["Quantization"]
+
+
+@dataclass(frozen=True)
+class Quantization(Effect):
+    """Position reported in whole encoder counts of ``resolution_m``.
+
+    A mid-tread quantizer, ``q round(x / q)``: an incremental encoder counts edges, and
+    rounding (rather than truncating) keeps the error zero-mean, so only its nonlinearity
+    (limit cycles, velocity-estimate spikes) and not a position offset shows in the results.
+    Nonlinear, so it has no linear impedance (``impedance_role = "excluded"``) and selects the
+    sample-by-sample simulation path.
+    """
+
+    name: ClassVar[str] = "quantization"
+    linear: ClassVar[bool] = False
+    impedance_role: ClassVar[str] = "excluded"
+    stage: ClassVar[Stage] = "sensor"
+    params_schema: ClassVar[dict[str, Any]] = number_param_schema(
+        "resolution_m", "Position per encoder count in m.", "exclusiveMinimum"
+    )
+
+    resolution_m: float
+
+    def stepper(self, ctx: SimContext) -> Callable[[float], float]:
+        """Round each sample to the nearest whole count."""
+        q = self.resolution_m
+        return lambda x: q * round(x / q)

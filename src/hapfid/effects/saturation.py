@@ -1,0 +1,36 @@
+"""Actuator saturation: the amplifier's force limit."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+from .base import Effect, SimContext, Stage, number_param_schema
+
+__all__ = ["Saturation"]
+
+
+@dataclass(frozen=True)
+class Saturation(Effect):
+    """The rendered (virtual-environment) force is clipped to ``+-max_force_N``.
+
+    It acts on the actuator command only: the exogenous excitation stands for the human and
+    is applied as given, so a clipped sample shows as the ``FLAG_SATURATED`` bit of the
+    capture instead of silently changing the force an estimate divides by.
+    """
+
+    name: ClassVar[str] = "saturation"
+    linear: ClassVar[bool] = False
+    impedance_role: ClassVar[str] = "excluded"
+    stage: ClassVar[Stage] = "actuator"
+    params_schema: ClassVar[dict[str, Any]] = number_param_schema(
+        "max_force_N", "Largest force magnitude the actuator delivers, in N.", "exclusiveMinimum"
+    )
+
+    max_force_N: float
+
+    def stepper(self, ctx: SimContext) -> Callable[[float], float]:
+        """Clip each command to the limit."""
+        lim = self.max_force_N
+        return lambda u: min(lim, max(-lim, u))

@@ -1,0 +1,171 @@
+"""``simulate``: the scene's sampled closed loop in the time domain (paper Fig. 9)."""
+
+from __future__ import annotations
+
+import math
+import socket
+from typing import Literal
+
+import numpy as np
+import pandas as pd
+
+from ..effects import Effect, Sampling, SimContext
+from ..logs import CAPTURE_FORMAT, Capture
+from ..provenance import creation_time, package_versions, provenance_record
+from ..scene import Scene, SceneError
+from .excitation import excitation_force
+from .linear import LoopPolynomials, run_linear
+from .plant import Plant
+from .stepwise import run_stepwise
+
+__all__ = ["SIMULATOR_VERSION", "SimPath", "simulate"]
+
+#: Bumped whenever the simulator's output for a given scene and seed changes.
+SIMULATOR_VERSION = "1"
+SimPath = Literal["auto", "linear", "stepwise"]
+_STAGES = ("sensor", "velocity", "feedback", "actuator", "plant")
+
+
+def _stages(scene: Scene) -> dict[str, list[Effect]]:
+    stages: dict[str, list[Effect]] = {s: [] for s in _STAGES}
+    for effect in scene.effects:
+        stages[effect.stage].append(effect)
+    if len(stages["plant"]) > 1:
+        names = [e.name for e in stages["plant"]]
+        raise SceneError(
+            f"{scene.source}: effects {names} all replace the device dynamics; keep one"
+        )
+    return stages
+
+
+def simulate(
+    scene: Scene,
+    duration_s: float | None = None,
+    seed: int | None = None,
+    *,
+    force: np.ndarray | None = None,
+    path: SimPath = "auto",
+    run: int | None = None,
+) -> Capture:
+    """Simulate the scene's haptic display, driven by its exogenous force, from rest.
+
+    Only the effects the scene names are simulated. A scene whose effects are all linear
+    runs on the fast path (rational filters in compiled code); any nonlinear effect
+    (quantization, friction, saturation) selects the sample-by-sample path. Both follow the
+    timing convention of :mod:`hapfid.logs`, which makes the loop the hybrid model with a
+    held exogenous force.
+
+    Parameters
+    ----------
+    scene : Scene
+        Must name the ``sampling`` effect (the simulated display is sampled).
+    duration_s : float, optional
+        Run length (default: the scene's ``excitation.duration_s``); rounded to whole samples.
+    seed : int, optional
+        Seed of the excitation and of every random effect (default: ``excitation.seed``).
+    force : ndarray, optional
+        Use this exogenous force sequence (N, one value per sample) instead of the scene's
+        excitation; ``duration_s`` is then its length.
+    path : {"auto", "linear", "stepwise"}
+        Force a path; ``"linear"`` refuses a nonlinear scene.
+    run : int, optional
+        Run number, recorded in the metadata.
+
+    Returns
+    -------
+    Capture
+        The :data:`hapfid.logs.COLUMNS` and a provenance record with ``source: simulator``.
+
+    Raises
+    ------
+    SceneError
+        If the scene is not sampled, or ``path="linear"`` for a nonlinear scene.
+
+    Examples
+    --------
+    >>> import hapfid                                        # doctest: +SKIP
+    >>> cap = hapfid.simulate(hapfid.load_scene("config/scenes/fig07_spring_damper_delay.yaml"))
+    >>> cap.data.columns.tolist()[:3]
+    ['time_s', 'seq', 'position_m']
+
+    """
+    if not scene.has(Sampling.name):
+        raise SceneError(
+            f"{scene.source}: the simulator runs the sampled display; add 'sampling: {{}}' "
+            "under effects"
+        )
+    T = scene.sample_period_s
+    seed = int(scene.excitation["seed"] if seed is None else seed)
+    given = force is not None
+    if force is not None:
+        force = np.asarray(force, dtype=float)
+        n = force.size
+    else:
+        duration = float(scene.excitation["duration_s"] if duration_s is None else duration_s)
+        if not (duration > 0 and math.isfinite(duration)):
+            raise ValueError(f"duration_s = {duration}: give a finite run length > 0 s")
+        n = max(1, round(duration / T))
+    seeds = np.random.SeedSequence(seed).spawn(1 + len(scene.effects))
+    if force is None:
+        band = "f_stop_hz" in (scene.mapping.get("excitation") or {})
+        force = excitation_force(scene.excitation, n, T, np.random.default_rng(seeds[0]), band)
+
+    def context(i: int) -> SimContext:
+        return SimContext(T, n, scene.m, scene.b, np.random.default_rng(seeds[1 + i]))
+
+    stages = _stages(scene)
+    index = {id(e): i for i, e in enumerate(scene.effects)}
+    chosen = "linear" if (path == "auto" and scene.is_linear) else path
+    if chosen == "auto":
+        chosen = "stepwise"
+    if chosen == "linear" and not scene.is_linear:
+        raise SceneError(
+            f"{scene.source}: path='linear' cannot run the nonlinear effects "
+            f"{[e.name for e in scene.effects if not e.linear]} (use path='auto')"
+        )
+    plant = Plant.from_device(scene.m, scene.b, T)
+    if chosen == "linear":
+        parts = [e.disturbance(context(index[id(e)])) for e in stages["sensor"]]
+        parts = [p for p in parts if p is not None]
+        disturbance = np.sum(parts, axis=0) if parts else None
+        poly = LoopPolynomials(plant, scene.K, scene.B, stages)
+        position, command = run_linear(poly, force, disturbance)
+        flags = np.zeros(n, dtype=np.uint16)
+    elif chosen == "stepwise":
+        steppers = {
+            s: [e.stepper(context(index[id(e)])) for e in effects] for s, effects in stages.items()
+        }
+        position, command, flags = run_stepwise(plant, scene.K, scene.B, steppers, force)
+    else:
+        raise ValueError(f"path must be 'auto', 'linear' or 'stepwise', got {path!r}")
+    data = pd.DataFrame(
+        {
+            "time_s": np.arange(n) * T,
+            "seq": np.arange(n, dtype=np.uint32),
+            "position_m": position,
+            "force_exogenous_N": force,
+            "force_command_N": command,
+            "flags": flags,
+        }
+    )
+    info = {
+        "format": CAPTURE_FORMAT,
+        "source": "simulator",
+        "simulator": {"version": SIMULATOR_VERSION, "path": chosen},
+        "sample_period_s": T,
+        "scene_name": scene.name,
+        "scene_sha256": scene.sha256(),
+        "scene": scene.to_dict(),
+        "seed": seed,
+        "run": run,
+        "excitation": "given" if given else scene.excitation["type"],
+        "host": socket.gethostname(),
+        "start_time": creation_time(),
+        "package_version": package_versions()["hapfid"],
+    }
+    record = provenance_record(
+        rule="hapfid.simulate",
+        params={"duration_s": n * T, "seed": seed, "path": chosen},
+        extra={"capture": info},
+    )
+    return Capture(data=data, metadata=record)

@@ -1,0 +1,78 @@
+"""The fast path: a linear scene's closed loop as rational filters run by ``lfilter``.
+
+With the device ``G = Gn/Gd`` (held force -> sampled position), the sensor stage
+``S = Sn/Sd`` plus additive disturbances ``d``, and the loop law ``L = A C`` (actuator stage
+times the control law ``C = F (K + B V)`` of the feedback stage ``F`` and velocity stage
+``V``), the loop ``x = G (f + u)``, ``x_m = S x + d``, ``u = -L x_m`` gives
+
+    x = (Gn Ld Sd f - Gn Ln Sd d) / (Gd Ld Sd + Gn Ln Sn),
+
+then ``x_m`` and ``u`` by two more filters. Every polynomial is in powers of ``z^-1``
+and sparse (a delay of ``k`` samples is ``k`` zeros), so no root is ever computed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from scipy import signal
+
+from ..effects import Effect
+from .plant import Plant
+
+__all__ = ["LoopPolynomials", "run_linear"]
+
+
+def _add(p: np.ndarray, q: np.ndarray) -> np.ndarray:
+    out = np.zeros(max(p.size, q.size))
+    out[: p.size] += p
+    out[: q.size] += q
+    return out
+
+
+def _product(effects: Sequence[Effect], T: float) -> tuple[np.ndarray, np.ndarray]:
+    num, den = np.ones(1), np.ones(1)
+    for e in effects:
+        n, d = e.coefficients(T)
+        num, den = np.convolve(num, n), np.convolve(den, d)
+    return num, den
+
+
+class LoopPolynomials:
+    """The loop's transfer functions, assembled from the scene's effects by stage.
+
+    Attributes ``num_f``, ``num_d`` and ``den`` give ``x`` from ``f`` and ``d``; ``sn/sd`` the
+    sensor stage; ``ln/ld`` the loop law ``L``.
+    """
+
+    def __init__(self, plant: Plant, K: float, B: float, stages: dict[str, list[Effect]]):
+        T = plant.sample_period_s
+        self.gn, self.gd = plant.transfer()
+        self.sn, self.sd = _product(stages["sensor"], T)
+        vn, vd = _product(stages["velocity"], T)
+        fn, fd = _product(stages["feedback"], T)
+        an, ad = _product(stages["actuator"], T)
+        self.ln = np.convolve(np.convolve(an, fn), _add(K * vd, B * vn))
+        self.ld = np.convolve(np.convolve(ad, fd), vd)
+        den = _add(
+            np.convolve(np.convolve(self.gd, self.ld), self.sd),
+            np.convolve(np.convolve(self.gn, self.ln), self.sn),
+        )
+        self.den = den / den[0]
+        self.num_f = np.convolve(np.convolve(self.gn, self.ld), self.sd) / den[0]
+        self.num_d = -np.convolve(np.convolve(self.gn, self.ln), self.sd) / den[0]
+
+
+def run_linear(
+    poly: LoopPolynomials, force: np.ndarray, disturbance: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Measured position and rendered force for the exogenous ``force`` (from rest)."""
+    x = signal.lfilter(poly.num_f, poly.den, force)
+    if disturbance is not None:
+        x = x + signal.lfilter(poly.num_d, poly.den, disturbance)
+    xm = signal.lfilter(poly.sn, poly.sd, x)
+    if disturbance is not None:
+        xm = xm + disturbance
+    u = -signal.lfilter(poly.ln, poly.ld, xm)
+    return xm, u

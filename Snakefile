@@ -13,9 +13,12 @@ validate(config, schema="workflow/schemas/config.schema.yaml")
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/theory.smk"
+include: "workflow/rules/capture.smk"
+include: "workflow/rules/release.smk"
 
 
 rule all:
     default_target: True
     input:
         rules.theory_all.input,
+        rules.capture_all.input,

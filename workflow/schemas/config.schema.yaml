@@ -8,6 +8,12 @@ properties:
     type: [string, "null"]
     description: Name of the release directory results/{release}/; null means the package version.
     default: null
+  force_release:
+    type: boolean
+    description: >
+      Allow a run to rewrite files of a finished release (one with a MANIFEST). Off by default:
+      a finished release is immutable; change `release` to make a new one.
+    default: false
   theory:
     type: object
     description: Rendered-dynamics figures (paper sections 2-4 and the Appendix).
@@ -43,4 +49,191 @@ properties:
                 type: string
                 enum: [stiffness_bandwidth, damping_bandwidth, damper_pole, nyquist]
               default: []
+  perception:
+    type: object
+    description: >
+      Perceived dynamics (paper section 6.3): trial data or synthetic participants, the
+      statistics of Table 2 and the Fig. 8 perceived layer.
+    default: {}
+    additionalProperties: false
+    properties:
+      trials_dir:
+        type: string
+        description: >
+          Directory of real trial files (*.csv, *.parquet; workflow/schemas/
+          perception_trials.schema.yaml); when it holds any, they are analysed instead of
+          the synthetic participants.
+        default: data/perception
+      participants:
+        type: integer
+        minimum: 2
+        description: Number of synthetic participants (the paper's 16).
+        default: 16
+      trials_per_level:
+        type: integer
+        minimum: 2
+        multipleOf: 2
+        description: Trials per participant and level, half from each start extreme.
+        default: 2
+      seed:
+        type: integer
+        minimum: 0
+        description: Seed of the synthetic participants' random draws.
+        default: 2015
+      start_bias_steps:
+        type: number
+        minimum: 0
+        description: >
+          Adjustment steps by which a setting stops short on the side of its start extreme
+          (below the match from the low start, above it from the high start).
+        default: 0.5
+      confidence_level:
+        type: number
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+        description: Confidence level of the regression parameter intervals in Table 2.
+        default: 0.95
+      sigmoid_x:
+        enum: [log10_hz, hz]
+        description: >
+          Regressor of the cut-off sigmoid: log10 of the cut-off in Hz (log10_hz) or the
+          cut-off in Hz (hz, the scale the paper's printed f_bar and B_slope imply).
+        default: log10_hz
+      experiments:
+        type: object
+        description: Perceptual model of each experiment (Weber fraction, bias, tunable range).
+        default: {}
+        additionalProperties: false
+        properties:
+          delay_stiffness:
+            type: object
+            description: Delay -> perceived stiffness (Fig. 8a).
+            default: {}
+            additionalProperties: false
+            properties:
+              weber_fraction:
+                type: number
+                exclusiveMinimum: 0
+                description: Standard deviation of a setting as a fraction of the matched value.
+                default: 0.039
+              participant_bias_sd_fraction:
+                type: number
+                minimum: 0
+                description: Standard deviation of a participant's bias, a fraction of the value.
+                default: 0.05
+              step:
+                type: number
+                exclusiveMinimum: 0
+                description: Adjustment increment of the tunable environment, in unit.
+                default: 5.0
+              start_low:
+                type: number
+                minimum: 0
+                description: Low start extreme (and lower end of the tunable range), in unit.
+                default: 5.0
+              start_high:
+                type: number
+                exclusiveMinimum: 0
+                description: High start extreme (and upper end of the tunable range), in unit.
+                default: 150.0
+              unit:
+                enum: [N/m, Ns/m]
+                description: Unit of the adjusted quantity (N/m for stiffness, Ns/m for damping).
+                default: N/m
+          delay_damping:
+            type: object
+            description: Delay -> perceived damping (Fig. 8b).
+            default: {}
+            additionalProperties: false
+            properties:
+              weber_fraction:
+                type: number
+                exclusiveMinimum: 0
+                description: Standard deviation of a setting as a fraction of the matched value.
+                default: 0.147
+              participant_bias_sd_fraction:
+                type: number
+                minimum: 0
+                description: Standard deviation of a participant's bias, a fraction of the value.
+                default: 0.15
+              step:
+                type: number
+                exclusiveMinimum: 0
+                description: Adjustment increment of the tunable environment, in unit.
+                default: 0.25
+              start_low:
+                type: number
+                minimum: 0
+                description: Low start extreme (and lower end of the tunable range), in unit.
+                default: 0.0
+              start_high:
+                type: number
+                exclusiveMinimum: 0
+                description: High start extreme (and upper end of the tunable range), in unit.
+                default: 3.0
+              unit:
+                enum: [N/m, Ns/m]
+                description: Unit of the adjusted quantity (N/m for stiffness, Ns/m for damping).
+                default: Ns/m
+          cutoff_damping:
+            type: object
+            description: Velocity-filter cut-off -> perceived damping (Fig. 8c).
+            default: {}
+            additionalProperties: false
+            properties:
+              weber_fraction:
+                type: number
+                exclusiveMinimum: 0
+                description: Standard deviation of a setting as a fraction of the matched value.
+                default: 0.147
+              participant_bias_sd_fraction:
+                type: number
+                minimum: 0
+                description: Standard deviation of a participant's bias, a fraction of the value.
+                default: 0.15
+              step:
+                type: number
+                exclusiveMinimum: 0
+                description: Adjustment increment of the tunable environment, in unit.
+                default: 0.25
+              start_low:
+                type: number
+                minimum: 0
+                description: Low start extreme (and lower end of the tunable range), in unit.
+                default: 0.0
+              start_high:
+                type: number
+                exclusiveMinimum: 0
+                description: High start extreme (and upper end of the tunable range), in unit.
+                default: 3.0
+              unit:
+                enum: [N/m, Ns/m]
+                description: Unit of the adjusted quantity (N/m for stiffness, Ns/m for damping).
+                default: Ns/m
+  capture:
+    type: object
+    description: >
+      Capture stage (paper sections 6.1, 6.2): the scenes captured into
+      data/captures/{scene}/, simulated when no device is attached.
+    default: {}
+    additionalProperties: false
+    properties:
+      scenes:
+        type: array
+        description: Scene files to capture (every variant of each) and simulated runs per variant.
+        default: []
+        items:
+          type: object
+          additionalProperties: false
+          required: [scene]
+          properties:
+            scene:
+              type: string
+              description: Scene file (config/scenes/*.yaml).
+              default: ""
+            runs:
+              type: integer
+              minimum: 0
+              description: Simulated runs per variant (files sim0.parquet, sim1.parquet, ...).
+              default: 1
 required: [theory]

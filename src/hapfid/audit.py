@@ -1,0 +1,201 @@
+"""Audit: follow an output's provenance back to the raw inputs and check every hash.
+
+An output's record lives in its ``<stem>.prov.json`` sidecar (figures, tables) or in its
+parquet file metadata under :data:`hapfid.provenance.PARQUET_KEY` (estimates, fits, layers,
+captures). Each record lists its inputs with the sha256 they had when the output was made.
+:func:`audit` walks that graph depth first: an input that has a record of its own is audited in
+turn; one that has none (a scene file, a study file, a capture from a device) is a leaf. Every
+input is re-hashed: a missing file or a changed hash is reported by name, with every output
+above it in the chain marked stale.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .provenance import PARQUET_KEY, file_sha256, sidecar_path
+
+__all__ = ["AuditNode", "audit", "format_audit", "read_provenance"]
+
+
+@dataclass
+class AuditNode:
+    """One file in an audit chain.
+
+    Attributes
+    ----------
+    path : str
+        The file, as recorded (relative to the audit root where it was relative).
+    role : str
+        The input name under which the parent recorded it (``"output"`` for the root).
+    recorded_sha256, current_sha256 : str or None
+        Hash recorded by the parent and hash now (``None`` if the file is missing).
+    record : dict or None
+        The file's own provenance record, if it has one.
+    children : list of AuditNode
+        Its recorded inputs.
+    """
+
+    path: str
+    role: str
+    recorded_sha256: str | None
+    current_sha256: str | None
+    record: dict[str, Any] | None = None
+    children: list[AuditNode] = field(default_factory=list)
+
+    @property
+    def status(self) -> str:
+        """``ok``, ``missing`` or ``changed`` for this file alone."""
+        if self.current_sha256 is None:
+            return "missing"
+        if self.recorded_sha256 is not None and self.recorded_sha256 != self.current_sha256:
+            return "changed"
+        return "ok"
+
+    @property
+    def problems(self) -> list[AuditNode]:
+        """Every missing or changed file in this subtree."""
+        own = [self] if self.status != "ok" else []
+        return own + [p for c in self.children for p in c.problems]
+
+    @property
+    def stale(self) -> bool:
+        """True when anything this file was made from has changed or gone."""
+        return any(c.problems for c in self.children)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form (for ``hapfid audit --json``)."""
+        rec = self.record or {}
+        return {
+            "path": self.path, "role": self.role, "status": self.status, "stale": self.stale,
+            "recorded_sha256": self.recorded_sha256, "current_sha256": self.current_sha256,
+            "rule": rec.get("rule"), "params": rec.get("params"), "code": rec.get("code"),
+            "source": rec.get("source"),
+            "children": [c.to_dict() for c in self.children],
+        }
+
+
+def read_provenance(path: str | Path) -> dict[str, Any] | None:
+    """The provenance record of a file: its sidecar, or its parquet metadata; else ``None``."""
+    path = Path(path)
+    sidecar = sidecar_path(path)
+    if sidecar.is_file() and sidecar != path:
+        return json.loads(sidecar.read_text())
+    if path.suffix == ".prov.json" or path.name.endswith(".prov.json"):
+        return json.loads(path.read_text())
+    if path.suffix == ".parquet" and path.is_file():
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        try:
+            meta = pq.read_schema(path).metadata or {}
+        except pa.ArrowInvalid:  # a damaged file: its hash already tells the audit it changed
+            return None
+        raw = meta.get(PARQUET_KEY.encode())
+        return json.loads(raw) if raw else None
+    return None
+
+
+def audit(path: str | Path, root: str | Path = ".") -> AuditNode:
+    """Audit ``path`` (a figure, table, parquet output or its sidecar) back to its raw inputs.
+
+    Parameters
+    ----------
+    path : str or Path
+        The output to audit.
+    root : str or Path
+        Directory that recorded relative paths are relative to (the workflow's directory).
+
+    Returns
+    -------
+    AuditNode
+        The root of the chain; ``node.problems`` lists what changed, ``node.stale`` whether
+        the output is out of date.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``path`` does not exist.
+    ValueError
+        If ``path`` carries no provenance record.
+    """
+    root = Path(root)
+    target = Path(path)
+    if not target.exists():
+        raise FileNotFoundError(f"{target}: no such output")
+    record = read_provenance(target)
+    if record is None:
+        raise ValueError(
+            f"{target}: no provenance record (no {sidecar_path(target).name} sidecar and no "
+            f"'{PARQUET_KEY}' parquet metadata); is it a hapfid output?"
+        )
+    node = AuditNode(str(path), "output", None, file_sha256(target), record)
+    node.children = _inputs(record, root, seen={str(target.resolve())})
+    return node
+
+
+def _inputs(record: dict[str, Any], root: Path, seen: set[str]) -> list[AuditNode]:
+    children = []
+    for role, entries in (record.get("inputs") or {}).items():
+        for entry in entries:
+            rel = entry["path"]
+            file = Path(rel) if Path(rel).is_absolute() else root / rel
+            current = file_sha256(file) if file.is_file() else None
+            child = AuditNode(rel, role, entry.get("sha256"), current)
+            key = str(file.resolve())
+            if current is not None and key not in seen:
+                child.record = read_provenance(file)
+                if child.record is not None:
+                    child.children = _inputs(child.record, root, seen | {key})
+            children.append(child)
+    return children
+
+
+def format_audit(node: AuditNode) -> str:
+    """Human-readable audit tree and verdict."""
+    lines: list[str] = []
+    _format(node, lines, prefix="", last=True, top=True)
+    problems = node.problems
+    if problems:
+        lines.append("")
+        lines.append(f"STALE: {node.path} no longer matches what made it:")
+        for p in problems:
+            what = "is missing" if p.status == "missing" else (
+                f"changed (recorded {p.recorded_sha256[:12]}, now {p.current_sha256[:12]})")
+            lines.append(f"  - {p.role} {p.path} {what}")
+    else:
+        lines.append("")
+        lines.append(f"OK: every input of {node.path} still has its recorded hash.")
+    return "\n".join(lines)
+
+
+def _format(node: AuditNode, lines: list[str], prefix: str, last: bool, top: bool) -> None:
+    rec = node.record or {}
+    bits = [f"[{node.status}]"]
+    if rec.get("rule"):
+        bits.append(f"rule={rec['rule']}")
+    code = rec.get("code") or {}
+    if code.get("git_commit"):
+        bits.append(f"commit={code['git_commit'][:10]}{'+dirty' if code.get('git_dirty') else ''}")
+    if rec.get("source"):
+        bits.append(f"source={_short(rec['source'])}")
+    if node.stale:
+        bits.append("STALE")
+    label = node.path if top else f"{node.role}: {node.path}"
+    branch = "" if top else ("└── " if last else "├── ")
+    lines.append(f"{prefix}{branch}{label}  {' '.join(bits)}")
+    if rec.get("params") and top:
+        lines.append(f"{prefix}    params: {json.dumps(rec['params'], sort_keys=True)[:300]}")
+    child_prefix = prefix + ("" if top else ("    " if last else "│   "))
+    for i, child in enumerate(node.children):
+        _format(child, lines, child_prefix, i == len(node.children) - 1, top=False)
+
+
+def _short(source: Any) -> str:
+    if isinstance(source, dict):
+        return ",".join(f"{k}={v}" for k, v in sorted(source.items())
+                        if k in ("kind", "type", "seed", "device", "serial", "firmware"))
+    return str(source)

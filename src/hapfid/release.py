@@ -1,0 +1,161 @@
+"""Releases: a finished ``results/{release}/`` is listed in a MANIFEST and can be diffed.
+
+The workflow's last job writes ``MANIFEST`` (one ``sha256  path`` line per file, sorted, logs
+excluded); a release with a MANIFEST is finished. The workflow's ``onstart`` guard
+(:func:`release_guard_message`) then refuses any run that would rewrite a file of it, naming the
+files, unless the release name is changed or the run is forced (``--config force_release=true``).
+File permissions are not used for this: CI and many lab machines run as root, for whom
+read-only files are writable. :func:`diff_releases` says which figures and tables changed between
+two releases and, for tables, which numbers moved.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .provenance import file_sha256
+
+__all__ = [
+    "MANIFEST",
+    "ReleaseDiff",
+    "diff_releases",
+    "is_finished",
+    "read_manifest",
+    "release_guard_message",
+    "write_manifest",
+]
+
+MANIFEST = "MANIFEST"
+_SKIP_DIRS = {"logs", ".snakemake"}
+
+
+def _release_files(release_dir: Path) -> list[Path]:
+    return sorted(
+        p for p in release_dir.rglob("*")
+        if p.is_file() and p.name != MANIFEST and not (_SKIP_DIRS & set(p.relative_to(
+            release_dir).parts[:-1]))
+    )
+
+
+def write_manifest(release_dir: str | Path) -> Path:
+    """Write ``MANIFEST`` listing every file of the release with its sha256 (logs excluded)."""
+    release_dir = Path(release_dir)
+    lines = [f"{file_sha256(p)}  {p.relative_to(release_dir).as_posix()}"
+             for p in _release_files(release_dir)]
+    path = release_dir / MANIFEST
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def read_manifest(release_dir: str | Path) -> dict[str, str]:
+    """``{relative path: sha256}`` of a finished release."""
+    path = Path(release_dir) / MANIFEST
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no MANIFEST; is {Path(release_dir).name} a finished "
+                                "release? (snakemake --cores 2 finishes one)")
+    out = {}
+    for line in path.read_text().splitlines():
+        digest, _, rel = line.partition("  ")
+        out[rel] = digest
+    return out
+
+
+def is_finished(release_dir: str | Path) -> bool:
+    """True when the release has a MANIFEST."""
+    return (Path(release_dir) / MANIFEST).is_file()
+
+
+def release_guard_message(release_dir: str | Path, outputs: list[str]) -> str | None:
+    """Why a run must not proceed, or ``None``: it would rewrite files of a finished release.
+
+    Parameters
+    ----------
+    release_dir : path
+        ``results/{release}``.
+    outputs : list of str
+        Every file the run's jobs would write.
+    """
+    release_dir = Path(release_dir)
+    if not is_finished(release_dir):
+        return None
+    inside = sorted(o for o in outputs if Path(o).resolve().is_relative_to(release_dir.resolve())
+                    and Path(o).name != MANIFEST)
+    if not inside:
+        return None
+    shown = "\n  ".join(inside[:20]) + ("\n  ..." if len(inside) > 20 else "")
+    return (
+        f"{release_dir} is a finished release (it has a {MANIFEST}) and this run would rewrite "
+        f"{len(inside)} of its files:\n  {shown}\nSet a new `release:` in config/config.yaml "
+        "(or --config release=NAME) to make a new release, or pass --config force_release=true "
+        "to overwrite this one on purpose."
+    )
+
+
+@dataclass
+class ReleaseDiff:
+    """What differs between two releases."""
+
+    added: list[str] = field(default_factory=list)
+    removed: list[str] = field(default_factory=list)
+    changed: list[str] = field(default_factory=list)
+    #: table path -> list of (row, column, old, new) for numbers that moved
+    moved: dict[str, list[tuple[int, str, str, str]]] = field(default_factory=dict)
+
+    def format(self) -> str:
+        """Human-readable summary."""
+        if not (self.added or self.removed or self.changed):
+            return "identical: every file has the same sha256"
+        out = []
+        for title, items in (("added", self.added), ("removed", self.removed),
+                             ("changed", self.changed)):
+            out += [f"{title}: {p}" for p in items]
+        for table, cells in self.moved.items():
+            out.append(f"numbers moved in {table}:")
+            out += [f"  row {r} {c}: {a} -> {b}" for r, c, a, b in cells]
+        return "\n".join(out)
+
+
+def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.0) -> ReleaseDiff:
+    """Compare two finished releases by their MANIFESTs, and their CSV tables cell by cell.
+
+    Provenance sidecars and the MANIFEST itself are not reported (they always differ in their
+    creation time); the files they describe are.
+    """
+    a_dir, b_dir = Path(release_a), Path(release_b)
+    a, b = read_manifest(a_dir), read_manifest(b_dir)
+    ignore = (".prov.json",)
+    keys_a = {k for k in a if not k.endswith(ignore)}
+    keys_b = {k for k in b if not k.endswith(ignore)}
+    diff = ReleaseDiff(added=sorted(keys_b - keys_a), removed=sorted(keys_a - keys_b),
+                       changed=sorted(k for k in keys_a & keys_b if a[k] != b[k]))
+    for rel in diff.changed:
+        if rel.endswith(".csv"):
+            cells = _moved_numbers(a_dir / rel, b_dir / rel, rtol)
+            if cells:
+                diff.moved[rel] = cells
+    return diff
+
+
+def _moved_numbers(old: Path, new: Path, rtol: float) -> list[tuple[int, str, str, str]]:
+    with open(old, newline="") as fa, open(new, newline="") as fb:
+        rows_a, rows_b = list(csv.DictReader(fa)), list(csv.DictReader(fb))
+    moved = []
+    for i, (ra, rb) in enumerate(zip(rows_a, rows_b, strict=False)):
+        for col in ra:
+            va, vb = ra.get(col, ""), rb.get(col, "")
+            if va == vb:
+                continue
+            try:
+                fa_, fb_ = float(va), float(vb)
+            except ValueError:
+                moved.append((i, col, va, vb))
+                continue
+            if not math.isclose(fa_, fb_, rel_tol=rtol, abs_tol=0.0):
+                moved.append((i, col, va, vb))
+    if len(rows_a) != len(rows_b):
+        moved.append((min(len(rows_a), len(rows_b)), "(rows)", str(len(rows_a)),
+                      str(len(rows_b))))
+    return moved

@@ -32,3 +32,10 @@ theory:
       scene: config/scenes/fig10_continuous_vs_hybrid.yaml
       models: [continuous, hybrid]
       marks: [stiffness_bandwidth, damping_bandwidth, nyquist]
+
+capture:
+  # Scene files whose every variant is captured, with the number of simulated runs per
+  # variant (used when no device is attached; see workflow/rules/capture.smk).
+  scenes:
+    - {scene: config/scenes/fig07_spring_damper_delay.yaml, runs: 1}
+    - {scene: config/scenes/phantom_open_loop.yaml, runs: 5}

@@ -1,0 +1,104 @@
+"""One capture run from a scene file: simulated now, from a device through :mod:`.link`."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+from ..logs import Capture, write_capture
+from ..provenance import provenance_record
+from ..scene import Scene, load_scene
+from ..simulation import simulate
+
+__all__ = ["CAPTURE_DIR", "capture_files", "capture_plan", "run_seed", "simulate_run"]
+
+CAPTURE_DIR = "data/captures"
+
+
+def run_seed(scene: Scene, run: int) -> int:
+    """Seed of run ``run`` of a scene: its ``excitation.seed`` plus the run number.
+
+    Runs of one scene thus draw independent noise and are reproducible one by one.
+    """
+    return int(scene.excitation["seed"]) + int(run)
+
+
+def simulate_run(
+    scene_file: str | Path,
+    scene_name: str,
+    run: int,
+    path: str | Path,
+    *,
+    rule: str = "hapfid capture --simulate",
+    duration_s: float | None = None,
+) -> Capture:
+    """Simulate run ``run`` of the scene (or variant) ``scene_name`` into ``path``.
+
+    Parameters
+    ----------
+    scene_file : str or Path
+        The scene YAML.
+    scene_name : str
+        The scene's name or a variant's ``"{name}-{id}"``.
+    run : int
+        Run number (sets the seed, see :func:`run_seed`).
+    path : str or Path
+        The capture to write; it must not exist (captures are never overwritten).
+    rule : str
+        What made it, for the provenance record.
+    duration_s : float, optional
+        Run length (default: the scene's).
+
+    Returns
+    -------
+    Capture
+        The simulated run as written (``source: simulator`` in its metadata).
+
+    """
+    scene = load_scene(scene_file).variant(scene_name)
+    seed = run_seed(scene, run)
+    capture = simulate(scene, duration_s, seed=seed, run=run)
+    record = provenance_record(
+        rule=rule,
+        inputs={"scene": str(scene_file)},
+        params={"scene": scene_name, "run": run, "seed": seed, "duration_s": duration_s},
+    )
+    write_capture(capture, path, provenance=record)
+    return capture
+
+
+def capture_plan(entries: Iterable[Mapping[str, Any]]) -> dict[str, tuple[str, int]]:
+    """Variant scene name -> (scene file, simulated runs), for every variant of each entry.
+
+    ``entries`` is the config's ``capture.scenes``: ``[{scene: FILE, runs: N}, ...]``.
+    """
+    plan: dict[str, tuple[str, int]] = {}
+    for entry in entries:
+        for _, variant in load_scene(entry["scene"]).variants():
+            if variant.name in plan:
+                raise ValueError(
+                    f"{entry['scene']}: scene {variant.name!r} is also made by "
+                    f"{plan[variant.name][0]}; give the variants distinct ids"
+                )
+            plan[variant.name] = (str(entry["scene"]), int(entry.get("runs", 1)))
+    return plan
+
+
+def capture_files(
+    scene_name: str, plan: Mapping[str, tuple[str, int]], capture_dir: str | Path = CAPTURE_DIR
+) -> list[str]:
+    """Sorted capture files of a scene: its simulated runs plus any ``*.parquet`` present.
+
+    A capture dropped into ``{capture_dir}/{scene_name}/`` (from a device) is thus an input
+    of everything that reads the scene's captures, beside the simulated ``sim{run}`` files.
+    """
+    if scene_name not in plan:
+        raise ValueError(
+            f"scene {scene_name!r} has no captures: list its scene file under capture.scenes "
+            f"in config/config.yaml (known: {', '.join(sorted(plan))})"
+        )
+    folder = Path(capture_dir, scene_name)
+    simulated = {str(folder / f"sim{run}.parquet") for run in range(plan[scene_name][1])}
+    present = {str(p) for p in folder.glob("*.parquet")}
+    return sorted(simulated | present)

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .provenance import PARQUET_KEY, file_sha256, sidecar_path
+from .provenance import PARQUET_KEY, file_sha256, read_parquet_provenance, sidecar_path
 
 __all__ = ["AuditNode", "audit", "format_audit", "read_provenance"]
 
@@ -88,14 +88,11 @@ def read_provenance(path: str | Path) -> dict[str, Any] | None:
         return json.loads(path.read_text())
     if path.suffix == ".parquet" and path.is_file():
         import pyarrow as pa
-        import pyarrow.parquet as pq
 
         try:
-            meta = pq.read_schema(path).metadata or {}
+            return read_parquet_provenance(path)
         except pa.ArrowInvalid:  # a damaged file: its hash already tells the audit it changed
             return None
-        raw = meta.get(PARQUET_KEY.encode())
-        return json.loads(raw) if raw else None
     return None
 
 

@@ -26,8 +26,10 @@ __all__ = [
     "file_sha256",
     "package_versions",
     "provenance_record",
+    "read_parquet_provenance",
     "read_sidecar",
     "sidecar_path",
+    "write_parquet",
     "write_sidecar",
 ]
 
@@ -156,6 +158,34 @@ def write_sidecar(output: str | Path, record: Mapping[str, Any], files: list[Pat
 def read_sidecar(output: str | Path) -> dict[str, Any]:
     """Read the sidecar of an output (figure, table)."""
     return json.loads(sidecar_path(output).read_text())
+
+
+def write_parquet(table: Any, path: str | Path, record: Mapping[str, Any]) -> Path:
+    """Write a DataFrame to parquet with its provenance record in the file metadata.
+
+    The record is stored as JSON under :data:`PARQUET_KEY`, beside pandas' own metadata; the
+    file is written to a temporary name and renamed, so a reader never sees half a file.
+    """
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    arrow = pa.Table.from_pandas(table, preserve_index=False)
+    meta = dict(arrow.schema.metadata or {})
+    meta[PARQUET_KEY.encode()] = json.dumps(_jsonable(dict(record)), sort_keys=True).encode()
+    tmp = path.with_name(path.name + ".tmp")
+    pq.write_table(arrow.replace_schema_metadata(meta), tmp)
+    tmp.replace(path)
+    return path
+
+
+def read_parquet_provenance(path: str | Path) -> dict[str, Any] | None:
+    """The provenance record in a parquet file's metadata, or ``None`` if it has none."""
+    import pyarrow.parquet as pq
+
+    raw = (pq.read_schema(path).metadata or {}).get(PARQUET_KEY.encode())
+    return json.loads(raw) if raw else None
 
 
 def _jsonable(obj: Any) -> Any:

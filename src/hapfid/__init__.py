@@ -6,6 +6,7 @@ Accuracy of Impedance-Type Haptic Displays" (IEEE ToH 2015) as a library and a w
 
 from importlib.metadata import PackageNotFoundError, version
 
+from .characterize import CharacterizationError, MBKFit, ade, fit_mbk
 from .logs import Capture, CaptureError, read_capture, write_capture
 from .scene import Scene, SceneError, StabilityWarning, load_scene
 from .simulation import simulate
@@ -25,14 +26,18 @@ except PackageNotFoundError:  # running from a source tree without installing
 __all__ = [
     "Capture",
     "CaptureError",
+    "CharacterizationError",
     "EffectiveImpedances",
+    "MBKFit",
     "PoleWarning",
     "Scene",
     "SceneError",
     "StabilityWarning",
     "__version__",
+    "ade",
     "closed_loop_impedance",
     "effective_impedances",
+    "fit_mbk",
     "load_scene",
     "read_capture",
     "simulate",

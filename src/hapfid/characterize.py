@@ -1,0 +1,598 @@
+"""Characterizing an impedance as a mass, damper, spring (paper section 5, eq. 8-11).
+
+The Average Distortion Error of an impedance ``Z`` against a reference ``Z_d`` over a band
+``[w1, w2]`` (eq. 8) is
+
+    ADE = 1 / (w2 - w1) * integral_{w1}^{w2} W(w) |Z(jw) - Z_d(jw)| / |Z_d(jw)| dw,
+
+and the optimal mass-damper-spring model of a system impedance ``Z_sys`` (eq. 9-11) minimizes
+the ADE of ``Z_MBK = M jw + B + K / (jw)`` against ``Z_sys`` subject to ``M, B, K >= 0``.
+
+Decisions (the paper leaves them open)
+--------------------------------------
+Integration rule
+    The integral is the exact integral of the piecewise-linear interpolant of the integrand
+    through the grid nodes (composite trapezoid rule, ``rule="trapezoid"``), or of the
+    piecewise-linear interpolant in ``u = ln w`` of ``f(e^u) e^u`` (``rule="log_trapezoid"``,
+    the natural rule on a log-spaced grid). Band edges that fall between nodes are handled by
+    integrating the interpolant up to the edge, so any grid that covers the band can be used.
+    Error: for an integrand with a bounded second derivative the error is at most
+    ``(w2 - w1) h_max^2 max|f''| / 12`` (in ``u`` for the log rule); ``ade(...,
+    return_error=True)`` also returns the Richardson estimate ``|I_h - I_2h| / 3`` from the
+    same nodes. The cost benchmark (``benchmarks/characterize_cost.py``) measures both rules.
+The logarithmic weight
+    ``weight="log"`` is ``W(w) = max(ln w, 0)`` with ``w`` in rad/s. The paper's
+    ``W = log(w)`` is negative below 1 rad/s; a negative weight would *reward* distortion
+    there and make problem (9) non-convex (a concave term), so frequencies below 1 rad/s get
+    zero weight. The base of the logarithm scales the ADE (``ln`` here) but not the optimal
+    model. Any other non-negative weight can be passed as a callable ``w -> W(w)``.
+Normalization
+    Eq. 8 divides by the reference, eq. 9 by the system: ``fit_mbk`` minimizes exactly
+    ``ade(Z_MBK, Z_sys, ...)``, and the returned ``MBKFit.ade`` is that value.
+
+The convex program
+------------------
+With quadrature weights ``q_i`` the objective is ``sum_i c_i |Z_MBK(jw_i) - Z_i| / rho_i``
+with ``c_i = q_i W_i rho_i / ((w2 - w1) |Z_i|)`` and any row scale ``rho_i > 0``: a weighted
+sum of Euclidean norms of 2-vectors affine in ``(M, B, K)`` -- a second-order cone program.
+The data enter only through cvxpy Parameters (DPP), so :class:`MBKProblem` is compiled once
+per grid size and re-solved for every scene of a sweep. The variables are scaled
+(``M = S_M x_M`` etc., each ``S`` the ``q W``-weighted mean of ``|Z|/w``, ``|Z|`` and
+``|Z| w`` respectively) so that all three are
+of order one although M in kg and K in N/m differ by up to 1e7.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from functools import cache
+from typing import Any, Literal
+
+import cvxpy as cp
+import numpy as np
+
+from .scene import Scene
+from .theory import closed_loop_impedance
+
+__all__ = [
+    "CharacterizationError",
+    "DEFAULT_SOLVERS",
+    "DEFAULT_TOL",
+    "MBKFit",
+    "MBKProblem",
+    "SolverFallbackWarning",
+    "ade",
+    "characterization_grid",
+    "characterize_scene",
+    "fit_mbk",
+    "mbk_impedance",
+    "quadrature_weights",
+    "weight_values",
+]
+
+Weight = Literal["linear", "log"] | Callable[[np.ndarray], np.ndarray]
+Rule = Literal["trapezoid", "log_trapezoid"]
+Spacing = Literal["log", "linear"]
+
+#: Solvers tried in order: Clarabel (interior point, accurate), then SCS (first order).
+DEFAULT_SOLVERS: tuple[str, ...] = ("CLARABEL", "SCS")
+#: Solver tolerance (gap and feasibility); chosen from benchmarks/characterize_cost.py.
+DEFAULT_TOL: float = 1e-9
+_ACCEPTED = (cp.OPTIMAL,)
+_FREE = 1e6  # bound on a scaled variable (scaled optima are of order one)
+
+
+class CharacterizationError(ValueError):
+    """Invalid input to the characterization, or no solver reached an optimal solution."""
+
+
+class SolverFallbackWarning(UserWarning):
+    """The first solver failed and the fit was obtained from a fallback solver."""
+
+
+# --- grid, weights, quadrature ------------------------------------------------------------
+def characterization_grid(
+    band: tuple[float, float],
+    n_points: int,
+    spacing: Spacing = "log",
+    breakpoints: Sequence[float] = (),
+) -> np.ndarray:
+    """Frequency grid over ``band`` (rad/s) with nodes exactly at the band edges.
+
+    Parameters
+    ----------
+    band : (float, float)
+        ``(w1, w2)`` in rad/s, ``0 < w1 < w2``.
+    n_points : int
+        Number of nodes (>= 2).
+    spacing : {"log", "linear"}
+        Geometric or uniform spacing.
+    breakpoints : sequence of float, optional
+        Frequencies inside the band that must be nodes (e.g. sub-band edges); the grid is
+        the spacing's grid with these inserted.
+
+    Returns
+    -------
+    ndarray
+        Strictly increasing frequencies in rad/s.
+
+    """
+    w1, w2 = _check_band(band)
+    if int(n_points) < 2:
+        raise CharacterizationError(f"n_points = {n_points}: give at least 2 grid points")
+    if spacing == "log":
+        grid = np.geomspace(w1, w2, int(n_points))
+    elif spacing == "linear":
+        grid = np.linspace(w1, w2, int(n_points))
+    else:
+        raise CharacterizationError(f"spacing = {spacing!r}: choose 'log' or 'linear'")
+    extra = np.asarray([b for b in breakpoints if w1 < b < w2], dtype=float)
+    return np.unique(np.concatenate([grid, extra]))
+
+
+def weight_values(weight: Weight, omega: np.ndarray) -> np.ndarray:
+    """The weighting function ``W(w)`` of eq. 8 at ``omega`` (rad/s).
+
+    Parameters
+    ----------
+    weight : {"linear", "log"} or callable
+        ``"linear"``: ``W = 1``. ``"log"``: ``W = max(ln w, 0)`` (zero below 1 rad/s; see
+        the module docstring). A callable must return finite values >= 0.
+    omega : ndarray
+        Angular frequencies in rad/s.
+
+    """
+    w = np.asarray(omega, dtype=float)
+    if callable(weight):
+        values = np.broadcast_to(np.asarray(weight(w), dtype=float), w.shape).copy()
+        if not np.all(np.isfinite(values)) or np.any(values < 0):
+            raise CharacterizationError(
+                "weight: a weighting function must return finite values >= 0 (a negative "
+                "weight rewards distortion and makes the fit non-convex)"
+            )
+        return values
+    if weight == "linear":
+        return np.ones_like(w)
+    if weight == "log":
+        return np.maximum(np.log(w), 0.0)
+    raise CharacterizationError(f"weight = {weight!r}: choose 'linear', 'log' or a callable")
+
+
+def quadrature_weights(
+    omega: np.ndarray, band: tuple[float, float] | None = None, rule: Rule = "trapezoid"
+) -> np.ndarray:
+    """Weights ``q`` with ``integral_{w1}^{w2} f dw ~= sum(q * f(omega))``.
+
+    The rule integrates the piecewise-linear interpolant of the integrand exactly, clipped
+    to the band, so nodes outside the band get weight 0 and edges between nodes are exact
+    for the interpolant (see the module docstring for the error).
+
+    Parameters
+    ----------
+    omega : ndarray
+        Strictly increasing, positive frequencies in rad/s that cover ``band``.
+    band : (float, float), optional
+        Integration limits in rad/s; default the grid's first and last node.
+    rule : {"trapezoid", "log_trapezoid"}
+        Interpolate ``f`` linearly in ``w``, or ``f w`` linearly in ``ln w``.
+
+    """
+    w = _check_omega(omega)
+    w1, w2 = (w[0], w[-1]) if band is None else _check_band(band)
+    if w1 < w[0] * (1 - 1e-12) or w2 > w[-1] * (1 + 1e-12):
+        raise CharacterizationError(
+            f"band ({w1:.6g}, {w2:.6g}) rad/s is not covered by the grid "
+            f"[{w[0]:.6g}, {w[-1]:.6g}] rad/s (extend the grid or narrow the band)"
+        )
+    if rule == "trapezoid":
+        return _hat_integrals(w, w1, w2)
+    if rule == "log_trapezoid":
+        # int f dw = int f(e^u) e^u du; the hat functions live in u = ln w.
+        return w * _hat_integrals(np.log(w), np.log(w1), np.log(w2))
+    raise CharacterizationError(f"rule = {rule!r}: choose 'trapezoid' or 'log_trapezoid'")
+
+
+def _hat_integrals(x: np.ndarray, a: float, b: float) -> np.ndarray:
+    # Integral over [a, b] of each piecewise-linear hat function on the nodes x.
+    lo, hi = x[:-1], x[1:]
+    h = hi - lo
+    left = np.clip(a, lo, hi)
+    right = np.clip(b, lo, hi)
+    down = ((hi - left) ** 2 - (hi - right) ** 2) / (2 * h)  # hat of the left node
+    up = ((right - lo) ** 2 - (left - lo) ** 2) / (2 * h)  # hat of the right node
+    q = np.zeros_like(x)
+    q[:-1] += down
+    q[1:] += up
+    return q
+
+
+# --- ADE ---------------------------------------------------------------------------------
+def ade(
+    Z: np.ndarray,
+    Z_desired: np.ndarray,
+    omega: np.ndarray,
+    weight: Weight = "linear",
+    band: tuple[float, float] | None = None,
+    rule: Rule = "trapezoid",
+    *,
+    return_error: bool = False,
+) -> float | tuple[float, float]:
+    """Average Distortion Error of ``Z`` against ``Z_desired`` (paper eq. 8).
+
+    Parameters
+    ----------
+    Z, Z_desired : ndarray of complex
+        Impedances at ``omega`` (N s/m). ``Z_desired`` normalizes and must not vanish.
+    omega : ndarray
+        Strictly increasing, positive frequencies in rad/s covering ``band``.
+    weight : {"linear", "log"} or callable
+        The weighting function (see :func:`weight_values`).
+    band : (float, float), optional
+        ``(w1, w2)`` in rad/s; default the whole grid.
+    rule : {"trapezoid", "log_trapezoid"}
+        Integration rule (see :func:`quadrature_weights`).
+    return_error : bool
+        Also return the Richardson estimate ``|I_h - I_2h| / 3`` of the quadrature error.
+
+    Returns
+    -------
+    float, or (float, float)
+        The ADE (dimensionless; >= 0, and 0 only when ``Z == Z_desired`` on the band).
+
+    """
+    w = _check_omega(omega)
+    Z = _check_impedance(Z, w, "Z")
+    Zd = _check_impedance(Z_desired, w, "Z_desired", nonzero=True)
+    w1, w2 = (w[0], w[-1]) if band is None else _check_band(band)
+    f = weight_values(weight, w) * np.abs(Z - Zd) / np.abs(Zd)
+    value = float(quadrature_weights(w, (w1, w2), rule) @ f) / (w2 - w1)
+    if not return_error:
+        return value
+    coarse = np.unique(np.r_[np.arange(0, w.size, 2), w.size - 1])
+    if w[coarse[0]] > w1 or w[coarse[-1]] < w2 or coarse.size < 2:
+        return value, float("nan")
+    coarse_value = float(quadrature_weights(w[coarse], (w1, w2), rule) @ f[coarse]) / (w2 - w1)
+    return value, abs(value - coarse_value) / 3.0
+
+
+# --- the MBK model and its fit ----------------------------------------------------------------
+def mbk_impedance(M: float, B: float, K: float, omega: np.ndarray) -> np.ndarray:
+    """``Z_MBK(jw) = M jw + B + K / (jw)`` (eq. 11) in N s/m."""
+    s = 1j * np.asarray(omega, dtype=float)
+    return M * s + B + K / s
+
+
+@dataclass(frozen=True)
+class MBKFit:
+    """The optimal mass-damper-spring model of an impedance (paper eq. 9-11).
+
+    Attributes
+    ----------
+    M_kg, B_Ns_per_m, K_N_per_m : float
+        The model's mass, damping and stiffness (all >= 0).
+    ade : float
+        The achieved Average Distortion Error of the model against the system.
+    solver : str
+        The solver that produced the fit (a fallback if the first failed).
+    status : str
+        That solver's status (always ``"optimal"``: anything else raises).
+    solve_time_s : float
+        Wall time of the solve (including compilation the first time a problem is used).
+    weight, band, rule, n_points
+        The settings of the fit, for provenance.
+    terms : str
+        The model's terms (``"MBK"``; ``"BK"`` or ``"MB"`` for the restricted models).
+    attempts : tuple of (solver, status)
+        Every solver tried, in order.
+
+    """
+
+    M_kg: float
+    B_Ns_per_m: float
+    K_N_per_m: float
+    ade: float
+    solver: str
+    status: str
+    solve_time_s: float
+    weight: str
+    band: tuple[float, float]
+    rule: str
+    n_points: int
+    terms: str = "MBK"
+    attempts: tuple[tuple[str, str], ...] = field(default=())
+
+    @property
+    def params(self) -> tuple[float, float, float]:
+        """``(M, B, K)`` in kg, N s/m, N/m."""
+        return self.M_kg, self.B_Ns_per_m, self.K_N_per_m
+
+    def impedance(self, omega: np.ndarray) -> np.ndarray:
+        """The model impedance ``Z_MBK(jw)`` at ``omega`` (rad/s)."""
+        return mbk_impedance(*self.params, omega)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain mapping of the fit (for tables and provenance)."""
+        return {
+            "M_kg": self.M_kg, "B_Ns_per_m": self.B_Ns_per_m, "K_N_per_m": self.K_N_per_m,
+            "ade": self.ade, "solver": self.solver, "status": self.status,
+            "solve_time_s": self.solve_time_s, "weight": self.weight,
+            "band_rad_s": list(self.band), "rule": self.rule, "n_points": self.n_points,
+            "terms": self.terms,
+        }
+
+
+class MBKProblem:
+    """The fit of eq. 9-11 as a compiled, parametrized (DPP) cvxpy problem for ``n_points``.
+
+    Build once, then :meth:`solve` any number of impedances on grids of that size: only the
+    Parameter values change, so cvxpy reuses its compiled problem data.
+
+    Parameters
+    ----------
+    n_points : int
+        Grid size the problem is built for.
+
+    """
+
+    def __init__(self, n_points: int) -> None:
+        n = int(n_points)
+        if n < 2:
+            raise CharacterizationError(f"n_points = {n_points}: give at least 2 grid points")
+        self.n_points = n
+        self._cost = cp.Parameter(n, nonneg=True, name="cost")
+        self._a_M = cp.Parameter(n, name="a_M")
+        self._a_B = cp.Parameter(n, name="a_B")
+        self._a_K = cp.Parameter(n, name="a_K")
+        self._y_re = cp.Parameter(n, name="y_re")
+        self._y_im = cp.Parameter(n, name="y_im")
+        # Upper bounds: 0 removes a term (restricted models), _FREE leaves it unconstrained.
+        self._upper = cp.Parameter(3, nonneg=True, name="upper")
+        self._x = cp.Variable(3, nonneg=True, name="scaled_MBK")
+        re = cp.multiply(self._a_B, self._x[1]) - self._y_re
+        im = cp.multiply(self._a_M, self._x[0]) - cp.multiply(self._a_K, self._x[2]) - self._y_im
+        t = cp.Variable(n, name="row_error")  # t_i >= |row i|: one second-order cone each
+        cones = cp.SOC(t, cp.vstack([re, im]), axis=0)
+        self.problem = cp.Problem(cp.Minimize(self._cost @ t), [cones, self._x <= self._upper])
+
+    def solve(
+        self,
+        Z: np.ndarray,
+        omega: np.ndarray,
+        weight: Weight = "linear",
+        band: tuple[float, float] | None = None,
+        rule: Rule = "trapezoid",
+        *,
+        terms: str = "MBK",
+        solvers: Sequence[str] = DEFAULT_SOLVERS,
+        tol: float = DEFAULT_TOL,
+    ) -> MBKFit:
+        """Fit the optimal MBK model to ``Z`` on ``omega``; see :func:`fit_mbk`."""
+        if not terms or set(terms) - set("MBK") or len(set(terms)) != len(terms):
+            raise CharacterizationError(
+                f"terms = {terms!r}: give the model's terms as letters of 'MBK' (e.g. 'BK')"
+            )
+        w = _check_omega(omega)
+        if w.size != self.n_points:
+            raise CharacterizationError(
+                f"this MBKProblem was built for {self.n_points} points, got {w.size} "
+                "(build one per grid size, or use fit_mbk)"
+            )
+        Z = _check_impedance(Z, w, "Z", nonzero=True)
+        w1, w2 = (w[0], w[-1]) if band is None else _check_band(band)
+        p = quadrature_weights(w, (w1, w2), rule) * weight_values(weight, w) / (w2 - w1)
+        if not np.any(p > 0):
+            raise CharacterizationError(
+                f"weight {_weight_name(weight)!r} is zero on the whole band ({w1:.4g}, "
+                f"{w2:.4g}) rad/s: nothing to fit (the log weight is zero below 1 rad/s)"
+            )
+        # Variable scales: the (q W)-weighted means of |Z|/w, |Z| and |Z| w, so that each
+        # scaled variable is of order one at the optimum.
+        mag = np.abs(Z)
+        scale = np.array([p @ (mag / w), p @ mag, p @ (mag * w)]) / p.sum()
+        # Row scale rho: a smooth envelope of |Z| that never vanishes. The rows then hold
+        # data of order one and the relative-error weight rho / |Z| -- huge at a near-zero
+        # of Z -- sits in the objective's cost vector, not in the constraint matrix.
+        rho = np.maximum(scale[0] * w + scale[2] / w, scale[1])
+        self._cost.value = p * rho / mag
+        self._a_M.value = w * scale[0] / rho
+        self._a_B.value = scale[1] / rho
+        self._a_K.value = scale[2] / (w * rho)
+        self._y_re.value = Z.real / rho
+        self._y_im.value = Z.imag / rho
+        self._upper.value = np.array([_FREE if t in terms else 0.0 for t in "MBK"])
+        attempts: list[tuple[str, str]] = []
+        start = time.perf_counter()
+        for solver in solvers:
+            status = self._try(solver, tol)
+            attempts.append((solver, status))
+            if status in _ACCEPTED:
+                break
+        else:
+            raise CharacterizationError(
+                "MBK fit failed: no solver reached an optimal solution "
+                f"({', '.join(f'{s}: {st}' for s, st in attempts)}); check Z for non-finite "
+                "or extreme values, or loosen tol"
+            )
+        elapsed = time.perf_counter() - start
+        if len(attempts) > 1:
+            warnings.warn(
+                f"MBK fit: {attempts[0][0]} ended '{attempts[0][1]}'; result from fallback "
+                f"solver {attempts[-1][0]}",
+                SolverFallbackWarning,
+                stacklevel=3,
+            )
+        x = np.clip(self._x.value, 0.0, self._upper.value)
+        if np.any(x >= 0.999 * _FREE):
+            raise CharacterizationError(
+                f"MBK fit hit the scaled variable bound {_FREE:g} (scaled M, B, K = {x}); "
+                "the impedance is far from any mass-damper-spring on this band"
+            )
+        M, B, K = (x * scale).tolist()
+        achieved = ade(mbk_impedance(M, B, K, w), Z, w, weight, (w1, w2), rule)
+        return MBKFit(
+            M_kg=M, B_Ns_per_m=B, K_N_per_m=K, ade=achieved, solver=attempts[-1][0],
+            status=attempts[-1][1], solve_time_s=elapsed, weight=_weight_name(weight),
+            band=(float(w1), float(w2)), rule=rule, n_points=self.n_points, terms=terms,
+            attempts=tuple(attempts),
+        )
+
+    def _try(self, solver: str, tol: float) -> str:
+        try:
+            # No warm start: cvxpy would update the previous Clarabel solver in place, which
+            # keeps that data's equilibration and loses accuracy on the next scene (measured:
+            # 7e-7 relative ADE suboptimality on a 1e-3..1e5 rad/s band after other solves).
+            self.problem.solve(solver=solver, warm_start=False, **_solver_options(solver, tol))
+        except cp.error.SolverError as exc:
+            return f"error: {exc}".splitlines()[0]
+        if self._x.value is None or not np.all(np.isfinite(self._x.value)):
+            return f"{self.problem.status} (no finite solution)"
+        return str(self.problem.status)
+
+
+def _solver_options(solver: str, tol: float) -> dict[str, Any]:
+    if solver == "CLARABEL":
+        return {"tol_gap_abs": tol * 1e-3, "tol_gap_rel": tol, "tol_feas": tol, "max_iter": 200}
+    if solver == "SCS":
+        return {"eps_abs": tol, "eps_rel": tol, "max_iters": 200_000}
+    return {}
+
+
+@cache
+def _shared_problem(n_points: int) -> MBKProblem:
+    return MBKProblem(n_points)
+
+
+def fit_mbk(
+    Z: np.ndarray,
+    omega: np.ndarray,
+    weight: Weight = "linear",
+    band: tuple[float, float] | None = None,
+    rule: Rule = "trapezoid",
+    *,
+    terms: str = "MBK",
+    solvers: Sequence[str] = DEFAULT_SOLVERS,
+    tol: float = DEFAULT_TOL,
+    problem: MBKProblem | None = None,
+) -> MBKFit:
+    """The optimal mass-damper-spring model of a system impedance (paper eq. 9-11).
+
+    Parameters
+    ----------
+    Z : ndarray of complex
+        System impedance at ``omega`` (N s/m); finite and nonzero (it normalizes the error).
+    omega : ndarray
+        Strictly increasing, positive frequencies in rad/s covering ``band``.
+    weight : {"linear", "log"} or callable
+        Weighting function of eq. 9 (see :func:`weight_values`).
+    band : (float, float), optional
+        ``(w1, w2)`` in rad/s; default the whole grid.
+    rule : {"trapezoid", "log_trapezoid"}
+        Integration rule (see :func:`quadrature_weights`).
+    terms : str
+        Terms of the model: ``"MBK"`` (eq. 11), or a restriction such as ``"BK"`` (damping
+        and stiffness, no mass) or ``"MB"`` (mass and damping, no stiffness) -- the best
+        model of that form (the missing terms are zero).
+    solvers : sequence of str
+        cvxpy solvers tried in order until one reports ``optimal`` (default Clarabel, then
+        SCS; a fallback raises :class:`SolverFallbackWarning`).
+    tol : float
+        Solver tolerance (gap and feasibility).
+    problem : MBKProblem, optional
+        A compiled problem to reuse; default a shared one per grid size, so sweeps over
+        scenes on one grid compile once.
+
+    Returns
+    -------
+    MBKFit
+
+    Raises
+    ------
+    CharacterizationError
+        On invalid input, or when no solver reaches an optimal solution (never a silent NaN).
+
+    """
+    w = _check_omega(omega)
+    prob = problem if problem is not None else _shared_problem(w.size)
+    return prob.solve(Z, w, weight, band, rule, terms=terms, solvers=solvers, tol=tol)
+
+
+def characterize_scene(
+    scene: Scene,
+    band: tuple[float, float],
+    n_points: int,
+    weight: Weight = "linear",
+    *,
+    model: Literal["continuous", "hybrid"] = "continuous",
+    human_force: Literal["continuous", "held"] = "held",
+    spacing: Spacing = "log",
+    rule: Rule = "trapezoid",
+    tol: float = DEFAULT_TOL,
+) -> MBKFit:
+    """Optimal MBK model of a scene's theoretical closed-loop impedance over ``band``.
+
+    Parameters
+    ----------
+    scene : Scene
+        The display.
+    band : (float, float)
+        Characterization band in rad/s.
+    n_points : int
+        Grid size (see :func:`characterization_grid`).
+    weight : {"linear", "log"} or callable
+        The weighting function (see :func:`weight_values`).
+    model : {"continuous", "hybrid"}
+        Impedance model (see :func:`hapfid.closed_loop_impedance`).
+    human_force : {"continuous", "held"}
+        Hybrid model only: how the exogenous force enters.
+    spacing, rule, tol
+        Grid spacing, integration rule and solver tolerance.
+
+    """
+    omega = characterization_grid(band, n_points, spacing)
+    kwargs = {"human_force": human_force} if model == "hybrid" else {}
+    Z = closed_loop_impedance(scene, omega, model, **kwargs)
+    return fit_mbk(Z, omega, weight, band, rule, tol=tol)
+
+
+# --- validation ---------------------------------------------------------------------------
+def _check_band(band: tuple[float, float]) -> tuple[float, float]:
+    try:
+        w1, w2 = (float(v) for v in band)
+    except (TypeError, ValueError) as exc:
+        raise CharacterizationError(f"band = {band!r}: give (w1, w2) in rad/s") from exc
+    if not (np.isfinite(w1) and np.isfinite(w2) and 0 < w1 < w2):
+        raise CharacterizationError(f"band = ({w1}, {w2}): need finite 0 < w1 < w2 in rad/s")
+    return w1, w2
+
+
+def _check_omega(omega: np.ndarray) -> np.ndarray:
+    w = np.asarray(omega, dtype=float)
+    if w.ndim != 1 or w.size < 2:
+        raise CharacterizationError(f"omega must be 1-D with >= 2 points, got shape {w.shape}")
+    if not np.all(np.isfinite(w)) or w[0] <= 0 or np.any(np.diff(w) <= 0):
+        raise CharacterizationError("omega must be finite, positive and strictly increasing")
+    return w
+
+
+def _check_impedance(Z: np.ndarray, omega: np.ndarray, name: str, nonzero: bool = False):
+    Z = np.asarray(Z, dtype=complex)
+    if Z.shape != omega.shape:
+        raise CharacterizationError(f"{name} has shape {Z.shape}, omega {omega.shape}")
+    bad = ~np.isfinite(Z)
+    if nonzero:
+        bad |= Z == 0
+    if np.any(bad):
+        at = omega[np.flatnonzero(bad)[0]]
+        what = "non-finite or zero" if nonzero else "non-finite"
+        raise CharacterizationError(
+            f"{name} is {what} at {at:.6g} rad/s ({int(bad.sum())} points); the relative "
+            "distortion is undefined there (move the grid off poles and zeros of Z)"
+        )
+    return Z
+
+
+def _weight_name(weight: Weight) -> str:
+    return weight if isinstance(weight, str) else getattr(weight, "__name__", "callable")

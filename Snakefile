@@ -14,6 +14,8 @@ validate(config, schema="workflow/schemas/config.schema.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/theory.smk"
 include: "workflow/rules/capture.smk"
+include: "workflow/rules/estimate.smk"
+include: "workflow/rules/sweep.smk"
 include: "workflow/rules/release.smk"
 
 
@@ -22,3 +24,5 @@ rule all:
     input:
         rules.theory_all.input,
         rules.capture_all.input,
+        rules.estimate_all.input,
+        rules.sweep_all.input,

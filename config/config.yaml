@@ -33,9 +33,84 @@ theory:
       models: [continuous, hybrid]
       marks: [stiffness_bandwidth, damping_bandwidth, nyquist]
 
+# Parameter sweeps (scale-out): each grid is expanded into one job per chunk of scenes; a cluster
+# profile (workflow/profiles/slurm) sends the chunks to the cluster.
+sweeps:
+  spring_damper_delay_grid:
+    scene: config/scenes/fig05b_spring_damper_delay.yaml
+    grid:
+      environment.stiffness_N_per_m: [25.0, 50.0, 75.0, 100.0]
+      environment.damping_Ns_per_m: [0.5, 1.0, 2.0]
+      effects.delay.delay_s: [0.0, 0.005, 0.010]
+      effects.velocity_filter.cutoff_rad_s: [125.0, 1000.0]
+    chunk_size: 24
+    # the paper's chirp band, 0.1-25 Hz, in rad/s
+    band_rad_s: [0.6283185307179586, 157.07963267948966]
+    n_points: 200
+    weight: linear
+
+perception:
+  # Trial files (*.csv, *.parquet) of a real study; when any are there they replace the
+  # synthetic participants below (Table 2 and the Fig. 8 perceived layer, paper section 6.3).
+  trials_dir: data/perception
+  # Synthetic participants (hapfid.perception.synthetic documents the model).
+  participants: 16
+  trials_per_level: 2
+  seed: 2015
+  start_bias_steps: 0.5
+  # Statistics of Table 2.
+  confidence_level: 0.95
+  sigmoid_x: log10_hz
+  experiments:
+    delay_stiffness:
+      weber_fraction: 0.039
+      participant_bias_sd_fraction: 0.05
+      step: 5.0
+      start_low: 5.0
+      start_high: 150.0
+      unit: N/m
+    delay_damping:
+      weber_fraction: 0.147
+      participant_bias_sd_fraction: 0.15
+      step: 0.25
+      start_low: 0.0
+      start_high: 3.0
+      unit: Ns/m
+    cutoff_damping:
+      weber_fraction: 0.147
+      participant_bias_sd_fraction: 0.15
+      step: 0.25
+      start_low: 0.0
+      start_high: 3.0
+      unit: Ns/m
+
 capture:
   # Scene files whose every variant is captured, with the number of simulated runs per
   # variant (used when no device is attached; see workflow/rules/capture.smk).
   scenes:
     - {scene: config/scenes/fig07_spring_damper_delay.yaml, runs: 1}
     - {scene: config/scenes/phantom_open_loop.yaml, runs: 5}
+
+estimate:
+  # Frequency-domain estimate (section 6.1), passed to hapfid.estimate_impedance; the
+  # defaults were chosen by benchmarks/estimate_cost.py (see README).
+  frequency:
+    method: h1
+    motion: position
+    align: zoh
+    window_points: 50
+    min_coherence: 0.9
+  # "In-band" ES and "low-frequency" ED are means up to this fraction of w_s* = sqrt(K/m).
+  low_fraction: 0.2
+  fig07:
+    scene: config/scenes/fig07_spring_damper_delay.yaml
+    # Figure -> variant ids drawn on it.
+    panels:
+      fig07a_spring_damper: [td00ms]
+      fig07b_spring_damper_delay: [td00ms, td05ms, td10ms]
+  # Time-domain identification (section 6.2), passed to hapfid.identify_mbk.
+  sysid:
+    cutoff_hz: 20.0
+    align: zoh
+  # Scene (variant name) of the open-loop device runs.
+  open_loop_scene: phantom_open_loop

@@ -98,3 +98,28 @@ def test_figures_are_byte_reproducible(workdir):
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     assert {p: file_sha256(p) for p in before} == before
+
+
+def test_sweep_ran_as_one_job_per_chunk(workdir):
+    import pandas as pd
+
+    sweep = results(workdir) / "sweeps"
+    chunks = sorted((sweep / "spring_damper_delay_grid").glob("chunk*.parquet"))
+    assert [c.name for c in chunks] == ["chunk0.parquet", "chunk1.parquet"]
+    table = pd.read_parquet(sweep / "spring_damper_delay_grid.parquet")
+    assert len(table) == 4 and set(table["status"]) == {"optimal"}
+    assert (sweep / "spring_damper_delay_grid_summary.png").stat().st_size > 1000
+
+
+def test_a_finished_release_is_not_silently_overwritten(workdir):
+    assert (results(workdir) / "MANIFEST").is_file()
+    config = workdir / "config" / "config.yaml"
+    original = config.read_text()
+    try:
+        config.write_text(original.replace("n_points: 200", "n_points: 201", 1))
+        run = subprocess.run([*SNAKEMAKE, "--cores", "1"], cwd=workdir, capture_output=True,
+                             text=True, timeout=300)
+        assert run.returncode != 0
+        assert "finished release" in run.stdout + run.stderr
+    finally:
+        config.write_text(original)

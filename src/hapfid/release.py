@@ -3,7 +3,7 @@
 The workflow's last job writes ``MANIFEST`` (one ``sha256  path`` line per file, sorted, logs
 excluded); a release with a MANIFEST is finished. The workflow's ``onstart`` guard
 (:func:`release_guard_message`) then refuses any run that would rewrite a file of it, naming the
-files, unless the release name is changed or the run is forced (``--config force_release=true``).
+files, unless the release name is changed or the run is forced (``--config force_release=True``).
 File permissions are not used for this: CI and many lab machines run as root, for whom
 read-only files are writable. :func:`diff_releases` says which figures and tables changed between
 two releases and, for tables, which numbers moved.
@@ -89,7 +89,7 @@ def release_guard_message(release_dir: str | Path, outputs: list[str]) -> str | 
     return (
         f"{release_dir} is a finished release (it has a {MANIFEST}) and this run would rewrite "
         f"{len(inside)} of its files:\n  {shown}\nSet a new `release:` in config/config.yaml "
-        "(or --config release=NAME) to make a new release, or pass --config force_release=true "
+        "(or --config release=NAME) to make a new release, or pass --config force_release=True "
         "to overwrite this one on purpose."
     )
 

@@ -3,3 +3,12 @@
 release: e2e
 theory:
   n_points: 200
+sweeps:
+  spring_damper_delay_grid:
+    grid:
+      environment.stiffness_N_per_m: [25.0, 75.0]
+      environment.damping_Ns_per_m: [1.0]
+      effects.delay.delay_s: [0.0, 0.010]
+      effects.velocity_filter.cutoff_rad_s: [1000.0]
+    chunk_size: 2
+    n_points: 60

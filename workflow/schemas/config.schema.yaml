@@ -49,6 +49,48 @@ properties:
                 type: string
                 enum: [stiffness_bandwidth, damping_bandwidth, damper_pole, nyquist]
               default: []
+  sweeps:
+    type: object
+    description: >
+      Parameter sweeps for scale-out: sweep name -> base scene, grid of dotted scene paths to
+      values, chunk size (scenes per job) and characterization settings.
+    default: {}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [scene, grid]
+      properties:
+        scene:
+          type: string
+          description: Base scene file every grid point modifies.
+          default: config/scenes/fig05b_spring_damper_delay.yaml
+        grid:
+          type: object
+          description: Dotted scene path -> list of values; the sweep is their Cartesian product.
+          default: {}
+          additionalProperties: {type: array, minItems: 1}
+        chunk_size:
+          type: integer
+          minimum: 1
+          description: Scenes per job (one cluster job each).
+          default: 24
+        band_rad_s:
+          type: array
+          items: {type: number, exclusiveMinimum: 0}
+          minItems: 2
+          maxItems: 2
+          description: Characterization band in rad/s.
+          default: [0.6283185307179586, 157.07963267948966]
+        n_points:
+          type: integer
+          minimum: 2
+          description: Characterization grid size.
+          default: 200
+        weight:
+          type: string
+          enum: [linear, log]
+          description: ADE weighting.
+          default: linear
   perception:
     type: object
     description: >
@@ -236,4 +278,84 @@ properties:
               minimum: 0
               description: Simulated runs per variant (files sim0.parquet, sim1.parquet, ...).
               default: 1
+  estimate:
+    type: object
+    description: Estimation from captures (sections 6.1, 6.2) -- Fig. 7, the open-loop table, Fig. 8 sysid.
+    default: {}
+    additionalProperties: false
+    properties:
+      frequency:
+        type: object
+        description: Settings of hapfid.estimate_impedance for every estimate.
+        default: {}
+        additionalProperties: false
+        properties:
+          method:
+            type: string
+            enum: [h1, ratio]
+            description: Smoothed cross/auto-spectra (h1) or the paper's smoothed raw ratio.
+            default: h1
+          motion:
+            type: string
+            enum: [position, velocity]
+            description: Smooth F/X (position) or F/V (velocity).
+            default: position
+          align:
+            type: string
+            enum: [zoh, samples]
+            description: Account for the zero-order hold of the force (zoh) or not.
+            default: zoh
+          window_points:
+            type: integer
+            minimum: 3
+            description: Hamming smoothing window in DFT bins (paper 200).
+            default: 50
+          min_coherence:
+            type: number
+            minimum: 0
+            maximum: 1
+            description: Coherence below which a frequency is not trusted.
+            default: 0.9
+      low_fraction:
+        type: number
+        exclusiveMinimum: 0
+        description: In-band ES / low-frequency ED are means up to this fraction of sqrt(K/m).
+        default: 0.2
+      fig07:
+        type: object
+        description: Fig. 7 scene and which of its variants each panel draws.
+        default: {}
+        additionalProperties: false
+        properties:
+          scene:
+            type: string
+            description: Scene file of the Fig. 7 conditions (also listed under capture.scenes).
+            default: config/scenes/fig07_spring_damper_delay.yaml
+          panels:
+            type: object
+            description: Figure name -> variant ids drawn on it.
+            default: {}
+            additionalProperties:
+              type: array
+              items: {type: string}
+      sysid:
+        type: object
+        description: Settings of hapfid.identify_mbk for the open-loop table and the Fig. 8 layer.
+        default: {}
+        additionalProperties: false
+        properties:
+          cutoff_hz:
+            type: number
+            exclusiveMinimum: 0
+            description: Zero-phase low-pass cut-off in Hz on force and position.
+            default: 20.0
+          align:
+            type: string
+            enum: [zoh, samples]
+            description: Half-sample alignment of the held force (zoh) or none.
+            default: zoh
+      open_loop_scene:
+        type: string
+        description: Scene (variant) name of the open-loop device runs (a capture scene).
+        default: phantom_open_loop
 required: [theory]

@@ -1,0 +1,215 @@
+"""Table 2 and the Fig. 8 perceived layer from canonical trials.
+
+Decisions where the paper is unclear (section 6.3, Table 2):
+
+- Unit of delay. Table 2's note says time delay is in s, but its slopes (alpha = -0.22 N/m,
+  beta = -0.03 Ns/m per unit delay) only make sense per millisecond: the theory's damping slope
+  is -K = -25 Ns/m per s = -0.025 per ms. We regress on t_d in ms and label the slopes
+  "per ms"; the Fig. 8 layers keep x in s (SI).
+- Sigmoid form: the rising logistic of :mod:`hapfid.perception.statistics`, not the printed one
+  (which falls).
+- Sigmoid regressor (``sigmoid_x``): ``log10_hz`` fits on log10(f_c / 1 Hz), the natural
+  scale of cut-offs spaced over three decades (0.1-150 Hz), where all four parameters are
+  determined; ``hz`` fits on f_c in Hz. The paper's printed values (f_bar = 2.55, B_slope =
+  0.12) fit only the Hz reading: on log10 they would put the midpoint at 355 Hz, beyond the
+  tested range, and keep the curve within 0.5-0.8 Ns/m from 0.1 to 150 Hz, whereas its
+  B_highf = 1.50 Ns/m is reached by 50 Hz. We default to log10 because on the linear scale the
+  five cut-offs below 10 Hz crowd at the foot and the lower plateau is not determined.
+- Points of the regressions: one per participant and level (the mean of its trials), the same
+  aggregation as the ANOVA; the paper does not say.
+- Fig. 8 perceived points: mean and standard deviation (ddof = 1) over participants of each
+  participant's mean at that level.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from .experiments import EXPERIMENTS, PANEL_EXPERIMENT, experiment
+from .statistics import AnovaResult, Fit, fit_linear, fit_sigmoid, rm_anova
+
+__all__ = [
+    "SIGMOID_X",
+    "ExperimentStatistics",
+    "analyze",
+    "participant_means",
+    "perceived_layer",
+    "table2",
+]
+
+# Sigmoid regressor: name -> (transform of the cut-off in Hz, unit of f_bar, unit of B_slope).
+SIGMOID_X = {
+    "log10_hz": (np.log10, "log10 Hz", "per decade"),
+    "hz": (np.asarray, "Hz", "per Hz"),
+}
+_TABLE_COLUMNS = (
+    "experiment", "ANOVA p", "regression model", "parameter 1", "estimate 1", "CI low 1",
+    "CI high 1", "parameter 2", "estimate 2", "CI low 2", "CI high 2", "regression r2",
+)
+
+
+@dataclass(frozen=True)
+class ExperimentStatistics:
+    """Table 2 statistics of one experiment.
+
+    Attributes
+    ----------
+    experiment : str
+        Experiment name.
+    anova : AnovaResult
+        Repeated-measures ANOVA over the levels.
+    fit : Fit
+        Linear (delay) or sigmoid (cut-off) regression on participant means.
+    formula : str
+        The regression model as Table 2 prints it (with our decisions applied).
+
+    """
+
+    experiment: str
+    anova: AnovaResult
+    fit: Fit
+    formula: str
+
+
+def participant_means(trials: pd.DataFrame) -> pd.DataFrame:
+    """Mean setting of each participant at each condition: ``participant, condition, x, value``."""
+    return (
+        trials.groupby(["participant", "condition"], sort=True)
+        .agg(x=("x", "first"), value=("adjusted_value", "mean"))
+        .reset_index()
+    )
+
+
+def analyze(
+    trials: pd.DataFrame, *, sigmoid_x: str = "log10_hz", confidence: float = 0.95
+) -> dict[str, ExperimentStatistics]:
+    """Table 2 statistics of every experiment in ``trials``.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        Canonical trials (:func:`hapfid.perception.assemble_trials`).
+    sigmoid_x : {"log10_hz", "hz"}
+        Regressor of the cut-off sigmoid (see the module docstring).
+    confidence : float
+        Confidence level of the regression intervals.
+
+    Returns
+    -------
+    dict
+        Experiment name -> :class:`ExperimentStatistics`, in the paper's order.
+
+    """
+    if sigmoid_x not in SIGMOID_X:
+        raise ValueError(f"sigmoid_x must be one of {sorted(SIGMOID_X)}, got {sigmoid_x!r}")
+    present = set(trials["experiment"])
+    return {
+        name: _analyze_one(trials[trials["experiment"] == name], name, sigmoid_x, confidence)
+        for name in EXPERIMENTS
+        if name in present
+    }
+
+
+def _analyze_one(
+    trials: pd.DataFrame, name: str, sigmoid_x: str, confidence: float
+) -> ExperimentStatistics:
+    exp = experiment(name)
+    anova = rm_anova(trials, value="adjusted_value", subject="participant", within="condition")
+    means = participant_means(trials)
+    q, unit = exp.symbol, exp.quantity_unit
+    if exp.model == "linear":
+        slope = "alpha" if q == "K" else "beta"
+        fit: Fit = fit_linear(
+            means["x"].to_numpy() * 1e3, means["value"].to_numpy(),
+            names=(slope, f"{q}_0"), units=(f"{unit} per ms", unit), confidence=confidence,
+        )
+        formula = f"linear {q} = {slope} t_d + {q}_0 (t_d in ms)"
+    else:
+        transform, x_unit, slope_unit = SIGMOID_X[sigmoid_x]
+        fit = fit_sigmoid(
+            transform(means["x"].to_numpy(float)), means["value"].to_numpy(),
+            names=("B_lowf", "B_highf", "f_bar", "B_slope"),
+            units=(unit, unit, x_unit, slope_unit), confidence=confidence,
+        )
+        f = "log10 f_c" if sigmoid_x == "log10_hz" else "f_c"
+        formula = f"sigmoid B = B_lowf + (B_highf - B_lowf) / (1 + 10^((f_bar - {f}) B_slope))"
+    return ExperimentStatistics(name, anova, fit, formula)
+
+
+def table2(statistics: Mapping[str, ExperimentStatistics]) -> pd.DataFrame:
+    """Lay the statistics out like the paper's Table 2.
+
+    One row per experiment with two parameters each (estimate and interval); the sigmoid's
+    third and fourth parameters continue on a row of their own, as in the paper.
+
+    Parameters
+    ----------
+    statistics : mapping
+        From :func:`analyze`.
+
+    Returns
+    -------
+    DataFrame
+        Columns: experiment, ANOVA p, regression model, then (parameter, estimate, CI low,
+        CI high) twice, and regression r2. Parameter names carry their units.
+
+    """
+    rows = []
+    for name, st in statistics.items():
+        params = st.fit.parameters
+        for k in range(0, len(params), 2):
+            first = k == 0
+            row: dict[str, object] = {
+                "experiment": EXPERIMENTS[name].title if first else "",
+                "ANOVA p": st.anova.p if first else "",
+                "regression model": st.formula if first else "",
+            }
+            for j, p in enumerate(params[k : k + 2], start=1):
+                row[f"parameter {j}"] = f"{p.name} ({p.unit})"
+                row[f"estimate {j}"] = p.estimate
+                row[f"CI low {j}"] = p.ci_low
+                row[f"CI high {j}"] = p.ci_high
+            row["regression r2"] = st.fit.r2 if first else ""
+            rows.append(row)
+    return pd.DataFrame(rows, columns=list(_TABLE_COLUMNS))
+
+
+def perceived_layer(trials: pd.DataFrame, panel: str) -> pd.DataFrame:
+    """Fig. 8 perceived layer of one panel: mean +- sd over participants at each condition.
+
+    Parameters
+    ----------
+    trials : DataFrame
+        Canonical trials.
+    panel : {"a", "b", "c"}
+        Fig. 8 panel.
+
+    Returns
+    -------
+    DataFrame
+        Columns of the Fig. 8 layer contract: panel, condition, x, quantity, value, sd, n,
+        layer (``"perceived"``), one row per condition sorted by x.
+
+    """
+    exp = PANEL_EXPERIMENT[panel]
+    rows = trials[trials["experiment"] == exp.name]
+    if rows.empty:
+        raise ValueError(f"no trials of experiment {exp.name} (panel {panel})")
+    per = participant_means(rows)
+    layer = (
+        per.groupby("condition", sort=False)
+        .agg(x=("x", "first"), value=("value", "mean"), sd=("value", "std"), n=("value", "size"))
+        .reset_index()
+        .sort_values("x", kind="stable")
+    )
+    layer.insert(0, "panel", panel)
+    layer.insert(3, "quantity", exp.quantity)
+    layer["n"] = layer["n"].astype(int)
+    layer["layer"] = "perceived"
+    return layer[["panel", "condition", "x", "quantity", "value", "sd", "n", "layer"]].reset_index(
+        drop=True
+    )

@@ -1,0 +1,79 @@
+# Perceived dynamics (paper section 6.3): trials -> Table 2 and the Fig. 8 perceived layer.
+from hapfid.perception import PANEL_EXPERIMENT, find_trial_files
+
+PERCEPTION = config["perception"]
+PERCEPTION_PANELS = sorted(PANEL_EXPERIMENT)
+# Globbed when the Snakefile is parsed: trial files added later count from the next invocation.
+TRIAL_FILES = [str(p) for p in find_trial_files(PERCEPTION["trials_dir"])]
+# The perceptual model only matters without trial files (and then its changes re-run the rule).
+PERCEPTUAL_MODEL = None if TRIAL_FILES else {
+    k: PERCEPTION[k]
+    for k in ("participants", "trials_per_level", "seed", "start_bias_steps", "experiments")
+}
+
+
+rule perception_trials:
+    message:
+        "Perception trials: {params.source} (section 6.3)"
+    input:
+        theory=expand(out("fig08/fig08{panel}_theory.parquet"), panel=PERCEPTION_PANELS),
+        files=TRIAL_FILES,
+    output:
+        trials=out("perception/trials.parquet"),
+    params:
+        model=PERCEPTUAL_MODEL,
+        source="trial files in " + PERCEPTION["trials_dir"] if TRIAL_FILES else "synthetic participants",
+    log:
+        out("logs/perception_trials.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/perception_trials.py"
+
+
+rule perception_table2:
+    message:
+        "Table 2: repeated-measures ANOVA, regressions and sigmoid of the perceived dynamics"
+    input:
+        trials=rules.perception_trials.output.trials,
+    output:
+        csv=report(
+            out("table2_perception_statistics.csv"),
+            caption="../report/table2_perception.rst",
+            category="Perceived dynamics (section 6.3)",
+        ),
+        md=out("table2_perception_statistics.md"),
+        tex=out("table2_perception_statistics.tex"),
+        prov=out("table2_perception_statistics.prov.json"),
+    params:
+        sigmoid_x=PERCEPTION["sigmoid_x"],
+        confidence_level=PERCEPTION["confidence_level"],
+    log:
+        out("logs/table2_perception_statistics.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/perception_table2.py"
+
+
+rule perception_layer:
+    message:
+        "Fig. 8{wildcards.panel} perceived layer: mean and sd over participants per condition"
+    input:
+        trials=rules.perception_trials.output.trials,
+    output:
+        layer=out("fig08/fig08{panel}_perceived.parquet"),
+    wildcard_constraints:
+        panel="|".join(PERCEPTION_PANELS),
+    log:
+        out("logs/fig08{panel}_perceived.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/perception_layer.py"
+
+
+rule perception_all:
+    input:
+        rules.perception_table2.output,
+        expand(out("fig08/fig08{panel}_perceived.parquet"), panel=PERCEPTION_PANELS),

@@ -1,0 +1,1 @@
+../../src/hapfid/schemas/perception_trials.schema.yaml

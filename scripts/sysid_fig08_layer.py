@@ -1,0 +1,26 @@
+"""Rule script: the system-identification layer of one Fig. 8 panel."""
+
+import sys
+
+from hapfid import load_scene
+from hapfid.fig08 import write_layer
+from hapfid.measured import sysid_layer
+from hapfid.provenance import provenance_record
+
+
+def main(smk) -> None:
+    base = load_scene(smk.input.scene)
+    settings = dict(smk.params.settings)
+    conditions = [(base.variant(name), files) for name, files in smk.params.captures.items()]
+    layer = sysid_layer(smk.wildcards.panel, conditions, **settings)
+    record = provenance_record(
+        rule=smk.rule, inputs={"scene": smk.input.scene, "captures": list(smk.input.captures)},
+        params={"panel": smk.wildcards.panel, **settings},
+    )
+    write_layer(layer, smk.output.layer, record)
+    print(layer.to_string(), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.stderr = open(snakemake.log[0], "w")  # noqa: F821
+    main(snakemake)  # noqa: F821

@@ -1,0 +1,171 @@
+# Estimation (paper sections 6.1, 6.2): impedance estimates and Fig. 7 from the fig07
+# captures, the open-loop Phantom identification, and Fig. 8's system-identification layer.
+# Every input capture comes from captures_for (capture.smk): a capture dropped into
+# data/captures/{scene}/ re-runs exactly the rules that read that scene.
+import re
+
+from hapfid import load_scene
+
+EST = config["estimate"]
+FIG07_SCENE = EST["fig07"]["scene"]
+FIG07_PANELS = EST["fig07"]["panels"]
+FIG07_CONDITIONS = [s.name for _, s in load_scene(FIG07_SCENE).variants()]
+FIG08_PANELS = config.get("fig08", {}).get("scenes", {})
+FIG08_CONDITIONS = {
+    panel: [s.name for _, s in load_scene(path).variants()]
+    for panel, path in FIG08_PANELS.items()
+}
+# Estimate files of the named Fig. 7 conditions.
+fig07_estimates = lambda names: [out(f"estimates/{name}.parquet") for name in names]
+
+
+rule estimate_condition:
+    message:
+        "Impedance estimate of {wildcards.scene} from its captures (smoothed DFT, section 6.1)"
+    input:
+        scene=FIG07_SCENE,
+        captures=lambda wc: captures_for(wc.scene),
+    output:
+        estimate=out("estimates/{scene}.parquet"),
+    params:
+        settings=EST["frequency"],
+    wildcard_constraints:
+        scene="|".join(map(re.escape, FIG07_CONDITIONS)),
+    log:
+        out("logs/estimates/{scene}.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/estimate_condition.py"
+
+
+rule fig07_figure:
+    message:
+        "{wildcards.fig}: estimated vs theoretical Bode and effective impedances"
+    input:
+        scene=FIG07_SCENE,
+        estimates=lambda wc: fig07_estimates(
+            f"{load_scene(FIG07_SCENE).name}-{i}" for i in FIG07_PANELS[wc.fig]
+        ),
+    output:
+        pdf=report(
+            out("{fig}.pdf"),
+            caption="../report/fig07.rst",
+            category="Rendered dynamics experiments (section 6.1)",
+        ),
+        png=out("{fig}.png"),
+        prov=out("{fig}.prov.json"),
+    wildcard_constraints:
+        fig="|".join(FIG07_PANELS),
+    log:
+        out("logs/{fig}.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/fig07_figure.py"
+
+
+rule fig07_recoveries:
+    message:
+        "Fig. 7 closing numbers: estimated ES vs K and low-frequency ED vs b + B - K tau"
+    input:
+        scene=FIG07_SCENE,
+        estimates=fig07_estimates(FIG07_CONDITIONS),
+    output:
+        csv=report(
+            out("fig07_recoveries.csv"),
+            caption="../report/fig07_recoveries.rst",
+            category="Rendered dynamics experiments (section 6.1)",
+        ),
+        md=out("fig07_recoveries.md"),
+        tex=out("fig07_recoveries.tex"),
+        prov=out("fig07_recoveries.prov.json"),
+    params:
+        low_fraction=EST["low_fraction"],
+    log:
+        out("logs/fig07_recoveries.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/fig07_recoveries.py"
+
+
+rule estimator_choices:
+    message:
+        "Estimator choices on the no-delay capture: method, F/X vs F/V, hold alignment"
+    input:
+        scene=FIG07_SCENE,
+        capture=lambda wc: captures_for(FIG07_CONDITIONS[0])[0],
+    output:
+        csv=report(
+            out("sec61_estimator_choices.csv"),
+            caption="../report/sec61_estimator_choices.rst",
+            category="Rendered dynamics experiments (section 6.1)",
+        ),
+        md=out("sec61_estimator_choices.md"),
+        tex=out("sec61_estimator_choices.tex"),
+        prov=out("sec61_estimator_choices.prov.json"),
+    params:
+        condition=FIG07_CONDITIONS[0],
+        window_points=EST["frequency"]["window_points"],
+        low_fraction=EST["low_fraction"],
+    log:
+        out("logs/sec61_estimator_choices.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/estimator_choices.py"
+
+
+rule sysid_open_loop:
+    message:
+        "Open-loop identification of the device from its chirp runs (section 6.2)"
+    input:
+        captures=captures_for(EST["open_loop_scene"]),
+    output:
+        csv=report(
+            out("sec62_open_loop_mbk.csv"),
+            caption="../report/sec62_open_loop_mbk.rst",
+            category="Characterized dynamics (section 6.2)",
+        ),
+        md=out("sec62_open_loop_mbk.md"),
+        tex=out("sec62_open_loop_mbk.tex"),
+        prov=out("sec62_open_loop_mbk.prov.json"),
+    params:
+        settings=EST["sysid"],
+    log:
+        out("logs/sec62_open_loop_mbk.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/sysid_open_loop.py"
+
+
+rule sysid_fig08_layer:
+    message:
+        "Fig. 8{wildcards.panel} system-identification layer from the condition captures"
+    input:
+        scene=lambda wc: FIG08_PANELS[wc.panel],
+        captures=lambda wc: [c for n in FIG08_CONDITIONS[wc.panel] for c in captures_for(n)],
+    output:
+        layer=out("fig08/fig08{panel}_sysid.parquet"),
+    params:
+        settings=EST["sysid"],
+        captures=lambda wc: {n: captures_for(n) for n in FIG08_CONDITIONS[wc.panel]},
+    wildcard_constraints:
+        panel="|".join(FIG08_PANELS) or "none",
+    log:
+        out("logs/fig08/fig08{panel}_sysid.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/sysid_fig08_layer.py"
+
+
+rule estimate_all:
+    input:
+        expand(out("{fig}.{ext}"), fig=FIG07_PANELS, ext=["pdf", "png", "prov.json"]),
+        rules.fig07_recoveries.output,
+        rules.estimator_choices.output,
+        rules.sysid_open_loop.output,
+        expand(out("fig08/fig08{panel}_sysid.parquet"), panel=FIG08_PANELS),

@@ -7,9 +7,11 @@ Accuracy of Impedance-Type Haptic Displays" (IEEE ToH 2015) as a library and a w
 from importlib.metadata import PackageNotFoundError, version
 
 from .characterize import CharacterizationError, MBKFit, ade, fit_mbk
+from .estimate import EstimationError, FrequencyResponse, estimate_impedance
 from .logs import Capture, CaptureError, read_capture, write_capture
 from .scene import Scene, SceneError, StabilityWarning, load_scene
 from .simulation import simulate
+from .sysid import IdentificationError, MBKEstimate, identify_mbk
 from .theory import (
     EffectiveImpedances,
     PoleWarning,
@@ -28,6 +30,10 @@ __all__ = [
     "CaptureError",
     "CharacterizationError",
     "EffectiveImpedances",
+    "EstimationError",
+    "FrequencyResponse",
+    "IdentificationError",
+    "MBKEstimate",
     "MBKFit",
     "PoleWarning",
     "Scene",
@@ -37,7 +43,9 @@ __all__ = [
     "ade",
     "closed_loop_impedance",
     "effective_impedances",
+    "estimate_impedance",
     "fit_mbk",
+    "identify_mbk",
     "load_scene",
     "read_capture",
     "simulate",

@@ -1,0 +1,241 @@
+"""A device emulator: the simulator's run streamed as protocol frames, at the device's rate.
+
+It stands in for the firmware so the serial link is tested end to end without hardware:
+over a real pseudo-terminal (:meth:`DeviceEmulator.open_pty`, the host opens the slave path
+as it would ``/dev/ttyACM0``) or over pyserial's ``loop://`` (:meth:`DeviceEmulator.stream`
+into the port object). It injects the faults a real link has: garbage bytes, frames with a
+corrupted byte (CRC errors), dropped frames, stalls and a disconnect, and reports exactly
+what it injected so tests can hold the host to it.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+import time
+import tty
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..scene import Scene
+from ..simulation import simulate
+from .protocol import SAMPLE_FRAME_BYTES, encode_info, encode_samples
+
+__all__ = ["EMULATOR_FIRMWARE", "DeviceEmulator", "EmulatorReport", "Faults"]
+
+#: The firmware identifier the emulator announces in its info frames.
+EMULATOR_FIRMWARE = f"hapfid-emulator/{__version__}"
+_MEAN_BURST = 4.5  # garbage bursts are 1-8 bytes long
+
+
+@dataclass(frozen=True)
+class Faults:
+    """Faults to inject, by frame index (0 = the run's first sample).
+
+    Attributes
+    ----------
+    garbage_fraction : float
+        Garbage bytes per frame byte on average, in bursts of 1-8 random bytes between frames.
+    crc_errors : tuple of int
+        Frames sent with one payload byte flipped.
+    drops : tuple of int
+        Frames never sent (their sequence numbers are skipped).
+    stall_at, stall_s : int or None, float
+        Before frame ``stall_at`` the device falls silent for ``stall_s`` seconds.
+    disconnect_at : int or None
+        The link is cut before frame ``disconnect_at`` is sent.
+    seed : int
+        Seed of the garbage.
+
+    """
+
+    garbage_fraction: float = 0.0
+    crc_errors: tuple[int, ...] = ()
+    drops: tuple[int, ...] = ()
+    stall_at: int | None = None
+    stall_s: float = 0.0
+    disconnect_at: int | None = None
+    seed: int = 0
+
+
+@dataclass
+class EmulatorReport:
+    """What the emulator sent and injected."""
+
+    frames_total: int = 0
+    frames_sent: int = 0
+    info_frames: int = 0
+    garbage_bytes: int = 0
+    garbage_bursts: int = 0
+    crc_errors: int = 0
+    dropped: int = 0
+    disconnected_after: int | None = None
+    sent_seq: list[int] = field(default_factory=list, repr=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain mapping, without the per-frame list."""
+        out = asdict(self)
+        out.pop("sent_seq")
+        return out
+
+
+class DeviceEmulator:
+    """Emulate a device rendering ``scene``: simulate the run, then stream it as frames.
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene the emulated device renders (simulated with :func:`hapfid.simulate`).
+    duration_s, seed : optional
+        Run length and seed (defaults: the scene's).
+    faults : Faults
+        What to inject.
+    info_every_s : float
+        Period of the info frames (sample period, firmware), the first before any sample.
+
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        duration_s: float | None = None,
+        seed: int | None = None,
+        faults: Faults | None = None,
+        info_every_s: float = 1.0,
+    ) -> None:
+        self.scene = scene
+        self.capture = simulate(scene, duration_s, seed=seed)
+        self.faults = faults or Faults()
+        d = self.capture.data
+        self.sample_period_us = round(scene.sample_period_s * 1e6)
+        self.frames = encode_samples(
+            d["seq"].to_numpy(), d["seq"].to_numpy().astype(np.int64) * self.sample_period_us,
+            d["position_m"].to_numpy(), d["force_command_N"].to_numpy(),
+            d["force_exogenous_N"].to_numpy(), d["flags"].to_numpy(),
+        )
+        self.info = encode_info(self.sample_period_us, EMULATOR_FIRMWARE)
+        self.info_every = max(1, round(info_every_s / scene.sample_period_s))
+        self.report = EmulatorReport(frames_total=len(self.frames))
+        self.started = threading.Event()
+
+    def start(self) -> None:
+        """Power the device on: streaming over :meth:`open_pty` begins now.
+
+        The host opens the port first (opening flushes what the port had buffered), as a
+        host would open the port before switching the device on.
+        """
+        self.started.set()
+
+    def _payload(self, k: int, rng: np.random.Generator) -> bytes:
+        """The bytes sent for frame ``k``: info, garbage, then the (maybe corrupted) frame."""
+        f, rep = self.faults, self.report
+        out = b""
+        if k % self.info_every == 0:
+            out += self.info
+            rep.info_frames += 1
+        p_burst = f.garbage_fraction * SAMPLE_FRAME_BYTES / _MEAN_BURST
+        if p_burst and rng.random() < p_burst:
+            burst = rng.integers(0, 256, int(rng.integers(1, 9)), dtype=np.uint8).tobytes()
+            out += burst
+            rep.garbage_bytes += len(burst)
+            rep.garbage_bursts += 1
+        if k in f.drops:
+            rep.dropped += 1
+            return out
+        frame = self.frames[k]
+        if k in f.crc_errors:
+            i = 4 + int(rng.integers(0, SAMPLE_FRAME_BYTES - 6))  # a payload byte
+            frame = frame[:i] + bytes([frame[i] ^ 0xFF]) + frame[i + 1 :]
+            rep.crc_errors += 1
+        else:
+            rep.sent_seq.append(k)
+        rep.frames_sent += 1
+        return out + frame
+
+    def stream(
+        self,
+        write: Callable[[bytes], Any],
+        realtime: bool = True,
+        stop: threading.Event | None = None,
+    ) -> EmulatorReport:
+        """Write the run through ``write``, paced at the device's rate unless not ``realtime``.
+
+        Frames due since the last wake-up are written together, as a USB device batches
+        them. Returns when the run ends, ``stop`` is set, or the disconnect fault fires.
+        """
+        f = self.faults
+        rng = np.random.default_rng(f.seed)
+        T = self.scene.sample_period_s
+        start = time.monotonic()
+        k = 0
+        n = len(self.frames)
+        while k < n and not (stop and stop.is_set()):
+            due = n if not realtime else min(n, int((time.monotonic() - start) / T) + 1)
+            chunk = []
+            while k < due:
+                if k == f.disconnect_at:
+                    if chunk:
+                        write(b"".join(chunk))
+                    self.report.disconnected_after = k
+                    return self.report
+                if k == f.stall_at and f.stall_s > 0:
+                    if chunk:
+                        write(b"".join(chunk))
+                        chunk = []
+                    time.sleep(f.stall_s)
+                    start += f.stall_s
+                chunk.append(self._payload(k, rng))
+                k += 1
+            if chunk:
+                write(b"".join(chunk))
+            if realtime:
+                time.sleep(max(0.0, start + k * T - time.monotonic()))
+        return self.report
+
+    @contextmanager
+    def open_pty(self, realtime: bool = True) -> Iterator[str]:
+        """Stream over a new pseudo-terminal in a thread; yields the path the host opens.
+
+        Streaming starts when :meth:`start` is called (after the host opened the path).
+        The emulator holds the master side; when the run ends (or the disconnect fault
+        fires) it closes it, which the host sees as the device going away.
+        """
+        master, slave = os.openpty()
+        tty.setraw(slave)  # raw bytes: no echo, no newline translation
+        path = os.ttyname(slave)
+        stop = threading.Event()
+        done = threading.Event()
+
+        def run() -> None:
+            while not (self.started.wait(0.05) or stop.is_set()):
+                pass
+            try:
+                self.stream(lambda data: _write_all(master, data), realtime, stop)
+            except OSError:
+                pass  # the host closed its side: nothing left to stream to
+            finally:
+                if self.faults.disconnect_at is not None:
+                    os.close(master)
+                done.set()
+
+        thread = threading.Thread(target=run, name="hapfid-emulator", daemon=True)
+        thread.start()
+        try:
+            yield path
+        finally:
+            stop.set()
+            thread.join()
+            if self.faults.disconnect_at is None:
+                os.close(master)
+            os.close(slave)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        view = view[os.write(fd, view) :]

@@ -1,0 +1,218 @@
+"""The host side of the serial link: find the device, open it, record a run losslessly.
+
+* discovery by USB VID/PID (:func:`find_port`) or an explicit port or pyserial URL;
+* low-latency mode where the driver supports it (FTDI adapters otherwise batch bytes for
+  16 ms), recorded in the metadata;
+* chunked reads of whatever has arrived, framed by :class:`~.protocol.FrameParser` (never
+  ``readline``), appended to a :class:`~hapfid.logs.CaptureWriter` that flushes every
+  0.25 s;
+* a timeout that tells the two failures apart: :class:`DeviceSilentError` (the port is open but
+  nothing arrives for ``silent_timeout_s``: firmware stalled, streaming off) and
+  :class:`DeviceGoneError` (reading fails: unplugged, port vanished). Either way the run so far is
+  flushed and kept in the ``.partial`` file.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import serial
+from serial.tools import list_ports
+
+from ..logs import CAPTURE_FORMAT, CaptureWriter
+from ..provenance import creation_time, package_versions, provenance_record
+from ..scene import Scene
+from .protocol import FrameParser, LinkStats
+
+__all__ = [
+    "DEFAULT_BAUDRATE",
+    "DEFAULT_PID",
+    "DEFAULT_VID",
+    "DeviceGoneError",
+    "DeviceSilentError",
+    "LinkError",
+    "Recording",
+    "find_port",
+    "open_port",
+    "record_run",
+]
+
+DEFAULT_BAUDRATE = 921600
+#: pid.codes test VID/PID; set your device's with ``--vid/--pid``.
+DEFAULT_VID, DEFAULT_PID = 0x1209, 0x0001
+
+
+class LinkError(RuntimeError):
+    """The device link failed; the message says how and what was kept."""
+
+
+class DeviceSilentError(LinkError, TimeoutError):
+    """The port is open but no byte arrived within the silent timeout."""
+
+
+class DeviceGoneError(LinkError, ConnectionError):
+    """Reading the port failed: the device was unplugged or the port vanished."""
+
+
+def find_port(vid: int = DEFAULT_VID, pid: int = DEFAULT_PID) -> str:
+    """The serial port of the one attached USB device with this VID/PID.
+
+    Raises
+    ------
+    LinkError
+        If none or several match (the message lists what is attached).
+
+    """
+    ports = list(list_ports.comports())
+    hits = [p.device for p in ports if p.vid == vid and p.pid == pid]
+    if len(hits) == 1:
+        return hits[0]
+    seen = ", ".join(f"{p.device} ({p.vid or 0:04x}:{p.pid or 0:04x})" for p in ports) or "none"
+    what = "no device" if not hits else f"{len(hits)} devices ({', '.join(hits)})"
+    raise LinkError(
+        f"{what} with VID:PID {vid:04x}:{pid:04x} attached (ports: {seen}); "
+        "give --port, or --vid/--pid of your device, or --simulate"
+    )
+
+
+def open_port(
+    url: str, baudrate: int = DEFAULT_BAUDRATE, read_timeout_s: float = 0.02
+) -> tuple[serial.SerialBase, bool]:
+    """Open a port or pyserial URL (``loop://``); returns it and whether low latency is on."""
+    try:
+        port = serial.serial_for_url(url, baudrate=baudrate, timeout=read_timeout_s)
+    except (serial.SerialException, OSError, ValueError) as exc:
+        raise LinkError(f"{url}: cannot open the port: {exc}") from exc
+    try:
+        port.set_low_latency_mode(True)
+        low_latency = True
+    except (AttributeError, NotImplementedError, ValueError, OSError):
+        low_latency = False  # not a serial driver that has it (pty, loop://, CDC-ACM)
+    return port, low_latency
+
+
+@dataclass
+class Recording:
+    """The outcome of :func:`record_run`."""
+
+    path: Path
+    stats: LinkStats
+    frames_kept: int
+    elapsed_s: float
+    complete: bool
+
+    @property
+    def effective_rate_hz(self) -> float:
+        """Frames kept per second of wall-clock time."""
+        return self.frames_kept / self.elapsed_s if self.elapsed_s > 0 else 0.0
+
+    def summary(self) -> str:
+        """One-paragraph summary: frames, bad frames, dropped frames, effective rate."""
+        s = self.stats
+        return (
+            f"{'wrote' if self.complete else 'kept partial'} {self.path}: "
+            f"{self.frames_kept} frames, "
+            f"{s.crc_errors} bad frames (CRC), {s.bytes_skipped} bytes discarded in "
+            f"{s.resyncs} resyncs, {s.dropped} dropped frames in {s.gaps} gaps, "
+            f"effective rate {self.effective_rate_hz:.1f} Hz"
+        )
+
+
+def capture_record(
+    scene: Scene, *, port: str, low_latency: bool, baudrate: int, run: str, emulator: bool
+) -> dict[str, Any]:
+    """Provenance record of a device run (completed on finalize with the link statistics)."""
+    info = {
+        "format": CAPTURE_FORMAT,
+        "source": "device",
+        "device": {"port": port, "baudrate": baudrate, "low_latency": low_latency,
+                   "emulator": emulator, "firmware": None},
+        "sample_period_s": scene.sample_period_s,
+        "scene_name": scene.name,
+        "scene_sha256": scene.sha256(),
+        "scene": scene.to_dict(),
+        "seed": None,
+        "run": run,
+        "host": socket.gethostname(),
+        "start_time": creation_time(),
+        "package_version": package_versions()["hapfid"],
+        "complete": False,
+    }
+    return provenance_record(rule="hapfid capture", params={"port": port}, extra={"capture": info})
+
+
+def record_run(
+    port: serial.SerialBase,
+    path: str | Path,
+    record: dict[str, Any],
+    n_samples: int,
+    *,
+    silent_timeout_s: float = 1.0,
+    chunk_bytes: int = 4096,
+    flush_interval_s: float = 0.25,
+    progress: Callable[[int], Any] | None = None,
+) -> Recording:
+    """Record ``n_samples`` sample periods of frames from an open port into ``path``.
+
+    The run ends when the device's sequence numbers cover ``n_samples`` (lost frames
+    included, so a lossy link does not run over). ``progress(k)`` is called with the
+    number of new frames after each chunk.
+
+    Raises
+    ------
+    DeviceSilentError, DeviceGoneError
+        After flushing everything received to the ``.partial`` file, which is kept.
+
+    """
+    parser = FrameParser()
+    writer = CaptureWriter(path, record, flush_interval_s=flush_interval_s)
+    start = last_data = time.monotonic()
+    first_seq: int | None = None
+    covered = 0
+    try:
+        while covered < n_samples:
+            try:
+                chunk = port.read(min(chunk_bytes, max(1, port.in_waiting)))
+            except (serial.SerialException, OSError) as exc:
+                raise DeviceGoneError(f"{port.port}: device gone ({exc})") from exc
+            now = time.monotonic()
+            if not chunk:
+                if now - last_data > silent_timeout_s:
+                    raise DeviceSilentError(
+                        f"{port.port}: device silent for {silent_timeout_s} s (the port is "
+                        "open: is the firmware streaming?)"
+                    )
+                continue
+            last_data = now
+            cols = parser.feed(chunk)
+            if not len(cols["seq"]):
+                continue
+            first_seq = int(cols["seq"][0]) if first_seq is None else first_seq
+            keep = (cols["seq"].astype(int) - first_seq) < n_samples
+            cols = {k: v[keep] for k, v in cols.items()}
+            covered = int(cols["seq"][-1]) - first_seq + 1 if keep.any() else n_samples
+            writer.append(cols)
+            if progress:
+                progress(int(keep.sum()))
+    except LinkError as exc:
+        _note(writer, parser.stats, complete=False)
+        partial = writer.close(finalize=False)
+        raise type(exc)(f"{exc}; {parser.stats.frames} frames kept in {partial}") from exc
+    _note(writer, parser.stats, complete=True)
+    final = writer.close()
+    elapsed = time.monotonic() - start
+    return Recording(final, parser.stats, writer.rows_written, elapsed, complete=True)
+
+
+def _note(writer: CaptureWriter, stats: LinkStats, complete: bool) -> None:
+    info = writer.metadata["capture"]
+    device = dict(info["device"], firmware=stats.firmware)
+    updates: dict[str, Any] = {"link": stats.as_dict(), "complete": complete, "device": device}
+    if stats.sample_period_us:
+        updates["sample_period_s"] = stats.sample_period_us * 1e-6
+    writer.update_info(**updates)

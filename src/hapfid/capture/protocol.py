@@ -1,0 +1,251 @@
+"""The device link's binary frame protocol (``docs/protocol.md``) and its streaming parser.
+
+Frame (little-endian)::
+
+    offset size field
+    0      2    sync 0xA5 0x5A
+    2      1    type: 0x01 sample, 0x02 info
+    3      1    payload length n (20 for a sample, 4..64 for info)
+    4      n    payload
+    4+n    2    CRC-16/CCITT-FALSE (poly 0x1021, init 0xFFFF) of bytes 2 .. 4+n-1
+
+Sample payload (20 bytes): ``seq`` uint16 (wraps), ``timestamp_us`` uint32 (device clock,
+wraps), ``position_m`` float32, ``force_command_N`` float32, ``force_exogenous_N`` float32,
+``flags`` uint16 (bits 0-7, see :mod:`hapfid.logs`). A sample frame is 26 bytes: 26 kB/s at
+1 kHz, which needs at least 460800 baud 8N1 (921600 recommended) or native USB.
+
+Info payload: ``sample_period_us`` uint32, then an ASCII firmware identifier (0-60 bytes).
+The device sends it at start-up and about once a second, so a host that joins late learns
+the rate and firmware.
+
+The parser never reads lines: it scans each chunk for the sync word, checks type, length
+and CRC, and on any failure moves one byte past the sync and scans again, so a valid frame
+right after garbage or a torn frame is never lost. It counts every discarded byte, every
+resync (run of discarded bytes), every CRC failure, and the frames lost from the sequence
+numbers.
+"""
+
+from __future__ import annotations
+
+import binascii
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..logs import FLAG_GAP_BEFORE, FLAG_RESYNC_BEFORE
+
+__all__ = [
+    "FRAME_INFO",
+    "FRAME_SAMPLE",
+    "INFO_MAX",
+    "SAMPLE_DTYPE",
+    "SAMPLE_FRAME_BYTES",
+    "SYNC",
+    "FrameParser",
+    "LinkStats",
+    "crc16",
+    "encode_info",
+    "encode_samples",
+]
+
+SYNC = b"\xa5\x5a"
+FRAME_SAMPLE = 0x01
+FRAME_INFO = 0x02
+INFO_MAX = 64
+SAMPLE_PAYLOAD = 20
+SAMPLE_FRAME_BYTES = 4 + SAMPLE_PAYLOAD + 2
+#: One sample frame as laid out on the wire.
+SAMPLE_DTYPE = np.dtype(
+    [
+        ("sync", "<u2"), ("type", "u1"), ("length", "u1"), ("seq", "<u2"),
+        ("timestamp_us", "<u4"), ("position_m", "<f4"), ("force_command_N", "<f4"),
+        ("force_exogenous_N", "<f4"), ("flags", "<u2"), ("crc", "<u2"),
+    ]
+)
+assert SAMPLE_DTYPE.itemsize == SAMPLE_FRAME_BYTES
+
+
+def crc16(data: bytes | memoryview) -> int:
+    """CRC-16/CCITT-FALSE (``binascii.crc_hqx`` with initial value 0xFFFF)."""
+    return binascii.crc_hqx(data, 0xFFFF)
+
+
+def encode_samples(
+    seq: np.ndarray,
+    timestamp_us: np.ndarray,
+    position_m: np.ndarray,
+    force_command_N: np.ndarray,
+    force_exogenous_N: np.ndarray,
+    flags: np.ndarray,
+) -> list[bytes]:
+    """Encode samples as wire frames (one ``bytes`` per frame); integers wrap like a device's."""
+    frames = np.zeros(len(seq), dtype=SAMPLE_DTYPE)
+    frames["sync"] = int.from_bytes(SYNC, "little")
+    frames["type"] = FRAME_SAMPLE
+    frames["length"] = SAMPLE_PAYLOAD
+    frames["seq"] = np.asarray(seq, dtype=np.int64) % 65536
+    frames["timestamp_us"] = np.asarray(timestamp_us, dtype=np.int64) % 2**32
+    frames["position_m"] = position_m
+    frames["force_command_N"] = force_command_N
+    frames["force_exogenous_N"] = force_exogenous_N
+    frames["flags"] = flags
+    raw = frames.tobytes()
+    out = []
+    for i in range(0, len(raw), SAMPLE_FRAME_BYTES):
+        body = raw[i + 2 : i + SAMPLE_FRAME_BYTES - 2]
+        out.append(SYNC + body + crc16(body).to_bytes(2, "little"))
+    return out
+
+
+def encode_info(sample_period_us: int, firmware: str) -> bytes:
+    """Encode an info frame: the sample period and a firmware identifier."""
+    text = firmware.encode("ascii")[: INFO_MAX - 4]
+    body = bytes([FRAME_INFO, 4 + len(text)]) + int(sample_period_us).to_bytes(4, "little") + text
+    return SYNC + body + crc16(body).to_bytes(2, "little")
+
+
+@dataclass
+class LinkStats:
+    """What the parser saw: good frames, discarded bytes, resyncs, CRC errors, lost frames."""
+
+    frames: int = 0
+    info_frames: int = 0
+    bytes_received: int = 0
+    bytes_skipped: int = 0
+    resyncs: int = 0
+    crc_errors: int = 0
+    dropped: int = 0
+    gaps: int = 0
+    firmware: str | None = None
+    sample_period_us: int | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain mapping (for metadata and summaries)."""
+        return asdict(self)
+
+
+@dataclass
+class FrameParser:
+    """Incremental parser: ``feed(chunk)`` returns the chunk's complete sample frames.
+
+    Sequence numbers and timestamps are unwrapped across calls; ``stats`` accumulates.
+    """
+
+    stats: LinkStats = field(default_factory=LinkStats)
+    _buf: bytearray = field(default_factory=bytearray)
+    _skipping: bool = False
+    _last_seq: int | None = None
+    _last_ts: int = 0
+    _last_seq_full: int = 0
+    _last_ts_full: int = 0
+
+    def feed(self, chunk: bytes) -> dict[str, np.ndarray]:
+        """Parse ``chunk`` (with whatever was left over) into capture columns.
+
+        Returns
+        -------
+        dict
+            :data:`hapfid.logs.COLUMNS` arrays of the complete sample frames, in order;
+            ``time_s`` is the device timestamp relative to the run's first frame.
+
+        """
+        self.stats.bytes_received += len(chunk)
+        buf = self._buf
+        buf += chunk
+        starts: list[int] = []
+        resync_before: list[bool] = []
+        pos = 0
+        n = len(buf)
+        skipped_here = False
+        while True:
+            cand = buf.find(SYNC, pos)
+            if cand < 0:
+                # Keep a trailing 0xA5 (maybe half a sync word); the rest is garbage.
+                keep = n - 1 if n > pos and buf[n - 1] == SYNC[0] else n
+                self._skip(keep - pos)
+                skipped_here |= keep > pos
+                pos = keep
+                break
+            if cand > pos:
+                self._skip(cand - pos)
+                skipped_here = True
+            if cand + 4 > n:
+                pos = cand
+                break
+            kind, length = buf[cand + 2], buf[cand + 3]
+            valid_header = (kind == FRAME_SAMPLE and length == SAMPLE_PAYLOAD) or (
+                kind == FRAME_INFO and 4 <= length <= INFO_MAX
+            )
+            if not valid_header:
+                self._skip(1)
+                skipped_here = True
+                pos = cand + 1
+                continue
+            end = cand + 4 + length + 2
+            if end > n:
+                pos = cand
+                break
+            body = buf[cand + 2 : end - 2]
+            if crc16(body) != int.from_bytes(buf[end - 2 : end], "little"):
+                self.stats.crc_errors += 1
+                self._skip(1)
+                skipped_here = True
+                pos = cand + 1
+                continue
+            self._skipping = False
+            if kind == FRAME_SAMPLE:
+                starts.append(cand)
+                resync_before.append(skipped_here)
+            else:
+                self._info(bytes(body[2:]))
+            skipped_here = False
+            pos = end
+        raw = b"".join(buf[s : s + SAMPLE_FRAME_BYTES] for s in starts)
+        frames = np.frombuffer(raw, dtype=SAMPLE_DTYPE)
+        del buf[:pos]
+        return self._columns(frames, np.array(resync_before, dtype=bool))
+
+    def _skip(self, count: int) -> None:
+        if count <= 0:
+            return
+        if not self._skipping:
+            self.stats.resyncs += 1
+            self._skipping = True
+        self.stats.bytes_skipped += count
+
+    def _info(self, payload: bytes) -> None:
+        self.stats.info_frames += 1
+        self.stats.sample_period_us = int.from_bytes(payload[:4], "little")
+        self.stats.firmware = payload[4:].decode("ascii", errors="replace")
+
+    def _columns(self, frames: np.ndarray, resync: np.ndarray) -> dict[str, np.ndarray]:
+        wire_seq = frames["seq"].astype(np.int64)
+        wire_ts = frames["timestamp_us"].astype(np.int64)
+        if frames.size and self._last_seq is None:  # the run's first frame: time 0
+            self._last_seq, self._last_seq_full = int(wire_seq[0]) - 1, int(wire_seq[0]) - 1
+            self._last_ts, self._last_ts_full = int(wire_ts[0]), 0
+        flags = frames["flags"].astype(np.uint16)
+        if frames.size:
+            steps = np.diff(wire_seq, prepend=self._last_seq) % 65536
+            dts = np.diff(wire_ts, prepend=self._last_ts) % 2**32
+            seq = self._last_seq_full + np.cumsum(steps)
+            ts = self._last_ts_full + np.cumsum(dts)
+            gap = steps != 1
+            self.stats.gaps += int(gap.sum())
+            self.stats.dropped += int((steps[gap] - 1).clip(min=0).sum())
+            flags[gap] |= FLAG_GAP_BEFORE
+            self._last_seq, self._last_ts = int(wire_seq[-1]), int(wire_ts[-1])
+            self._last_seq_full, self._last_ts_full = int(seq[-1]), int(ts[-1])
+        else:
+            seq = ts = np.zeros(0, dtype=np.int64)
+        flags[resync] |= FLAG_RESYNC_BEFORE
+        self.stats.frames += frames.size
+        return {
+            "time_s": ts * 1e-6,
+            "seq": seq.astype(np.uint32),
+            "position_m": frames["position_m"].astype(np.float64),
+            "force_exogenous_N": frames["force_exogenous_N"].astype(np.float64),
+            "force_command_N": frames["force_command_N"].astype(np.float64),
+            "flags": flags,
+        }

@@ -15,6 +15,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/theory.smk"
 include: "workflow/rules/capture.smk"
 include: "workflow/rules/estimate.smk"
+include: "workflow/rules/diagrams.smk"
 include: "workflow/rules/sweep.smk"
 include: "workflow/rules/release.smk"
 
@@ -25,4 +26,5 @@ rule all:
         rules.theory_all.input,
         rules.capture_all.input,
         rules.estimate_all.input,
+        rules.diagrams_all.input,
         rules.sweep_all.input,

@@ -33,6 +33,15 @@ theory:
       models: [continuous, hybrid]
       marks: [stiffness_bandwidth, damping_bandwidth, nyquist]
 
+# Block diagrams drawn from a scene (Fig. 1b: continuous model; Fig. 9: hybrid model).
+diagrams:
+  fig01b_block_diagram:
+    scene: config/scenes/fig05b_spring_damper_delay.yaml
+    model: continuous
+  fig09_hybrid_block_diagram:
+    scene: config/scenes/fig05b_spring_damper_delay.yaml
+    model: hybrid
+
 # Parameter sweeps (scale-out): each grid is expanded into one job per chunk of scenes; a cluster
 # profile (workflow/profiles/slurm) sends the chunks to the cluster.
 sweeps:
@@ -90,6 +99,9 @@ capture:
   scenes:
     - {scene: config/scenes/fig07_spring_damper_delay.yaml, runs: 1}
     - {scene: config/scenes/phantom_open_loop.yaml, runs: 5}
+    - {scene: config/scenes/fig08a_delay_stiffness.yaml, runs: 3}
+    - {scene: config/scenes/fig08b_delay_damping.yaml, runs: 3}
+    - {scene: config/scenes/fig08c_cutoff_damping.yaml, runs: 3}
 
 estimate:
   # Frequency-domain estimate (section 6.1), passed to hapfid.estimate_impedance; the
@@ -114,3 +126,45 @@ estimate:
     align: zoh
   # Scene (variant name) of the open-loop device runs.
   open_loop_scene: phantom_open_loop
+
+characterize:
+  # The MBK characterization (section 5): grid, integration rule, impedance model, solver
+  # tolerance. Defaults chosen by benchmarks/characterize_cost.py (see README).
+  n_points: 2000
+  spacing: log
+  rule: trapezoid
+  model: continuous
+  tol: 1.0e-9
+
+table1:
+  scene: config/scenes/table1_spring_damper.yaml
+  band_rad_s: [0.1, 1000.0]
+  # Families searched for the Table 1 display: the linear row is matched for each.
+  search:
+    cutoffs_rad_s: [300.0, 1000.0, 3000.0]
+    delays_s: [0.0, 0.001, 0.002, 0.005]
+
+fig06:
+  scene: config/scenes/table1_spring_damper.yaml
+  # The paper's ADE bands (rad/s).
+  bands_rad_s:
+    low: [0.1, 7.0]
+    medium: [7.0, 210.0]
+    high: [210.0, 1000.0]
+    all: [0.1, 1000.0]
+
+fig08:
+  scenes:
+    a: config/scenes/fig08a_delay_stiffness.yaml
+    b: config/scenes/fig08b_delay_damping.yaml
+    c: config/scenes/fig08c_cutoff_damping.yaml
+  # Layers drawn on the Fig. 8 axes (stages append theirs: sysid, perceived).
+  layers: [theory, sysid]
+  # Theory layer: optimal MBK over the paper's chirp band (section 6.2), linear weight.
+  characterize:
+    band_hz: [0.1, 25.0]
+    weight: linear
+  # How the claims (damping slope vs -K, stiffness change) depend on band and weight.
+  sensitivity:
+    upper_hz: [1.0, 2.0, 5.0, 10.0, 25.0, 50.0]
+    weights: [linear, log, per_decade]

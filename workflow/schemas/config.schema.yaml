@@ -49,6 +49,24 @@ properties:
                 type: string
                 enum: [stiffness_bandwidth, damping_bandwidth, damper_pole, nyquist]
               default: []
+  diagrams:
+    type: object
+    description: Block-diagram figures (Figs. 1b, 9) -> the scene drawn and the model.
+    default: {}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [scene]
+      properties:
+        scene:
+          type: string
+          description: Scene file whose effects are drawn.
+          default: config/scenes/fig05b_spring_damper_delay.yaml
+        model:
+          type: string
+          enum: [continuous, hybrid]
+          description: Continuous (Fig. 1b) or hybrid sampled (Fig. 9) diagram.
+          default: continuous
   sweeps:
     type: object
     description: >
@@ -358,4 +376,150 @@ properties:
         type: string
         description: Scene (variant) name of the open-loop device runs (a capture scene).
         default: phantom_open_loop
+  characterize:
+    type: object
+    description: The mass-damper-spring characterization (section 5) shared by Table 1, Fig. 6 and Fig. 8.
+    default: {}
+    additionalProperties: false
+    properties:
+      n_points:
+        type: integer
+        minimum: 10
+        description: Frequencies on each characterization grid.
+        default: 2000
+      spacing:
+        type: string
+        enum: [log, linear]
+        description: Spacing of the characterization grid.
+        default: log
+      rule:
+        type: string
+        enum: [trapezoid, log_trapezoid]
+        description: Integration rule of the ADE (hapfid.characterize.quadrature_weights).
+        default: trapezoid
+      model:
+        type: string
+        enum: [continuous, hybrid]
+        description: Impedance model characterized (the paper uses the continuous eq. 6).
+        default: continuous
+      tol:
+        type: number
+        exclusiveMinimum: 0
+        description: Solver gap and feasibility tolerance.
+        default: 1.0e-9
+  table1:
+    type: object
+    description: Table 1 (section 5.4) -- optimal M, B, K for the linear and log weights.
+    default: {}
+    additionalProperties: false
+    properties:
+      scene:
+        type: string
+        description: Scene of the spring-damper display behind Table 1 and Fig. 6.
+        default: config/scenes/table1_spring_damper.yaml
+      band_rad_s:
+        type: array
+        description: Characterization band (w1, w2) in rad/s (paper 0.1-1000).
+        items: {type: number, exclusiveMinimum: 0}
+        minItems: 2
+        maxItems: 2
+        default: [0.1, 1000.0]
+      search:
+        type: object
+        description: Families (cut-off x external delay) for which the linear row is matched.
+        default: {}
+        additionalProperties: false
+        properties:
+          cutoffs_rad_s:
+            type: array
+            description: Velocity-filter cut-offs in rad/s.
+            items: {type: number, exclusiveMinimum: 0}
+            default: [300.0, 1000.0, 3000.0]
+          delays_s:
+            type: array
+            description: External delays in s (whole samples of the scene's T).
+            items: {type: number, minimum: 0}
+            default: [0.0, 0.001, 0.002, 0.005]
+  fig06:
+    type: object
+    description: Fig. 6 (section 5.4) -- the display against three MBK models, ADE per band.
+    default: {}
+    additionalProperties: false
+    properties:
+      scene:
+        type: string
+        description: Scene of the display (the Table 1 scene).
+        default: config/scenes/table1_spring_damper.yaml
+      bands_rad_s:
+        type: object
+        description: Band name -> (w1, w2) in rad/s over which each model's ADE is given.
+        default: {low: [0.1, 7.0], medium: [7.0, 210.0], high: [210.0, 1000.0], all: [0.1, 1000.0]}
+        additionalProperties:
+          type: array
+          items: {type: number, exclusiveMinimum: 0}
+          minItems: 2
+          maxItems: 2
+  fig08:
+    type: object
+    description: Fig. 8 -- characterized stiffness and damping against delay and cut-off.
+    default: {}
+    additionalProperties: false
+    properties:
+      scenes:
+        type: object
+        description: Panel (a, b, c) -> scene file whose variants are the conditions.
+        default: {}
+        additionalProperties: false
+        properties:
+          a:
+            type: string
+            description: Delay vs stiffness conditions.
+            default: config/scenes/fig08a_delay_stiffness.yaml
+          b:
+            type: string
+            description: Delay vs damping conditions.
+            default: config/scenes/fig08b_delay_damping.yaml
+          c:
+            type: string
+            description: Cut-off vs damping conditions.
+            default: config/scenes/fig08c_cutoff_damping.yaml
+      layers:
+        type: array
+        description: Layers drawn on the Fig. 8 axes (files fig08/fig08{panel}_{layer}.parquet).
+        items: {type: string, enum: [theory, sysid, perceived]}
+        default: [theory]
+      characterize:
+        type: object
+        description: Band and weight of the theory layer's characterization.
+        default: {}
+        additionalProperties: false
+        properties:
+          band_hz:
+            type: array
+            description: Band (f1, f2) in Hz (the paper's chirp spanned 0.1-25 Hz).
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [0.1, 25.0]
+          weight:
+            type: string
+            enum: [linear, log, per_decade]
+            description: Weighting function of the fit (eq. 9).
+            default: linear
+      sensitivity:
+        type: object
+        description: Band upper edges and weights over which the Fig. 8 claims are re-measured.
+        default: {}
+        additionalProperties: false
+        properties:
+          upper_hz:
+            type: array
+            description: Upper band edges in Hz (the lower edge is band_hz[0]).
+            items: {type: number, exclusiveMinimum: 0}
+            default: [1.0, 2.0, 5.0, 10.0, 25.0, 50.0]
+          weights:
+            type: array
+            description: Weights compared.
+            items: {type: string, enum: [linear, log, per_decade]}
+            default: [linear, log, per_decade]
 required: [theory]

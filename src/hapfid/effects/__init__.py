@@ -6,7 +6,7 @@ its class; :func:`register` adds one (the simulator registers its simulation-onl
 
 from __future__ import annotations
 
-from .base import Effect, EffectError, SimContext, Stage
+from .base import STAGES, Effect, EffectError, SimContext, Stage, by_stage
 from .delay import Delay
 from .friction import CoulombFriction
 from .noise import SensorNoise
@@ -17,6 +17,7 @@ from .velocity_filter import VelocityFilter
 
 __all__ = [
     "REGISTRY",
+    "STAGES",
     "CoulombFriction",
     "Delay",
     "Effect",
@@ -28,6 +29,7 @@ __all__ = [
     "SimContext",
     "Stage",
     "VelocityFilter",
+    "by_stage",
     "register",
 ]
 

@@ -17,7 +17,7 @@ diagram are assembled from the same list and cannot disagree about what a scene 
   its transfer function there (linear path), an additive sequence (sensor noise), and a
   stateful per-sample map (sample-by-sample path).
 
-Diagram blocks are added by the diagram module through the same classes.
+* ``blocks``: its block(s) in the scene's block diagram (Figs. 1b and 9), by stage and model.
 """
 
 from __future__ import annotations
@@ -28,13 +28,16 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-__all__ = ["Effect", "EffectError", "SimContext", "Stage", "number_param_schema"]
+__all__ = ["STAGES", "Effect", "EffectError", "SimContext", "Stage", "by_stage",
+           "number_param_schema"]
 
 ImpedanceRole = Literal["factor", "none", "excluded"]
 #: Where an effect acts in the sampled loop, in signal order: on the measured position
 #: (``sensor``), on the velocity estimate (``velocity``), on the virtual-environment force
 #: (``feedback``), on the actuator command (``actuator``) or inside the device (``plant``).
 Stage = Literal["sensor", "velocity", "feedback", "actuator", "plant"]
+#: The stages in signal order around the loop (plant last: it closes the loop).
+STAGES: tuple[Stage, ...] = ("sensor", "velocity", "feedback", "actuator", "plant")
 
 
 @dataclass(frozen=True)
@@ -142,6 +145,23 @@ class Effect:
         """
         return _identity
 
+    # --- block diagram (hapfid.diagram) ------------------------------------------------------
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[Stage, str]]:
+        """Its block(s) in the diagram for ``model``: ``(stage, label)`` in signal order."""
+        return [(self.stage, self.name.replace("_", " "))]
+
 
 def _identity(value: float) -> float:
     return value
+
+
+def by_stage(effects: tuple[Effect, ...] | list[Effect]) -> dict[Stage, list[Effect]]:
+    """Group effects by the stage they act on, each stage in scene order.
+
+    The simulator assembles its loop and the diagram draws its blocks from this one grouping,
+    so the two cannot disagree about what a scene contains.
+    """
+    stages: dict[Stage, list[Effect]] = {s: [] for s in STAGES}
+    for effect in effects:
+        stages[effect.stage].append(effect)
+    return stages

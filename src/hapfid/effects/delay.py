@@ -77,3 +77,10 @@ class Delay(Effect):
             return out
 
         return step
+
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[str, str]]:
+        """The external delay, exact or as ``z^-k``."""
+        if model == "continuous":
+            return [("feedback", f"delay $e^{{-s t_d}}$\n$t_d$ = {self.delay_s * 1e3:g} ms")]
+        k = self.samples(sample_period_s)
+        return [("feedback", f"delay $z^{{-{k}}}$\n$t_d$ = {self.delay_s * 1e3:g} ms")]

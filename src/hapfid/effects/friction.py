@@ -78,3 +78,7 @@ class CoulombFriction(Effect):
             return slide(x, 0.0, force - math.copysign(fc, force), h)
 
         return advance
+
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[str, str]]:
+        """Coulomb friction inside the device."""
+        return [("plant", f"Coulomb friction\n{self.coulomb_N:.3g} N")]

@@ -39,3 +39,7 @@ class SensorNoise(Effect):
         """Add the same sequence as the linear path, one value per call."""
         values = iter(self.disturbance(ctx).tolist())
         return lambda x: x + next(values)
+
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[str, str]]:
+        """Additive sensor noise on the measured position."""
+        return [("sensor", f"+ sensor noise\n$\\sigma$ = {self.std_m:.3g} m")]

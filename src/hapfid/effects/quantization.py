@@ -36,3 +36,7 @@ class Quantization(Effect):
         """Round each sample to the nearest whole count."""
         q = self.resolution_m
         return lambda x: q * round(x / q)
+
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[str, str]]:
+        """The encoder quantizer on the measured position."""
+        return [("sensor", f"quantizer\n$\\Delta$ = {self.resolution_m:.3g} m")]

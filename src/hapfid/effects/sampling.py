@@ -49,3 +49,11 @@ class Sampling(Effect):
             return v
 
         return step
+
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[str, str]]:
+        """Continuous: one half-sample delay; hybrid: sampler, backward difference, ZOH."""
+        T_ms = f"{sample_period_s * 1e3:g} ms"
+        if model == "continuous":
+            return [("feedback", f"A/D + D/A\n$e^{{-sT/2}}$, T = {T_ms}")]
+        return [("sensor", f"sampler\nT = {T_ms}"), ("velocity", "$D(z) = (z-1)/(Tz)$"),
+                ("actuator", "zero-order\nhold")]

@@ -34,3 +34,7 @@ class Saturation(Effect):
         """Clip each command to the limit."""
         lim = self.max_force_N
         return lambda u: min(lim, max(-lim, u))
+
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[str, str]]:
+        """The actuator's force limit."""
+        return [("actuator", f"saturation\n$\\pm${self.max_force_N:.3g} N")]

@@ -82,3 +82,8 @@ class VelocityFilter(Effect):
             return state[0]
 
         return step
+
+    def blocks(self, model: str, sample_period_s: float) -> list[tuple[str, str]]:
+        """The low-pass filter on the velocity estimate, continuous or eq. 23."""
+        tf = "$\\omega_0/(s+\\omega_0)$" if model == "continuous" else "$H(z)$ (eq. 23)"
+        return [("velocity", f"low-pass {tf}\n$\\omega_0$ = {self.cutoff_rad_s:.4g} rad/s")]

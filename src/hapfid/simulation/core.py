@@ -9,7 +9,7 @@ from typing import Literal
 import numpy as np
 import pandas as pd
 
-from ..effects import Effect, Sampling, SimContext
+from ..effects import Effect, Sampling, SimContext, by_stage
 from ..logs import CAPTURE_FORMAT, Capture
 from ..provenance import creation_time, package_versions, provenance_record
 from ..scene import Scene, SceneError
@@ -23,13 +23,10 @@ __all__ = ["SIMULATOR_VERSION", "SimPath", "simulate"]
 #: Bumped whenever the simulator's output for a given scene and seed changes.
 SIMULATOR_VERSION = "1"
 SimPath = Literal["auto", "linear", "stepwise"]
-_STAGES = ("sensor", "velocity", "feedback", "actuator", "plant")
 
 
 def _stages(scene: Scene) -> dict[str, list[Effect]]:
-    stages: dict[str, list[Effect]] = {s: [] for s in _STAGES}
-    for effect in scene.effects:
-        stages[effect.stage].append(effect)
+    stages = by_stage(scene.effects)
     if len(stages["plant"]) > 1:
         names = [e.name for e in stages["plant"]]
         raise SceneError(

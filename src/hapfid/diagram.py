@@ -1,0 +1,81 @@
+"""The scene's block diagram (paper Figs. 1b and 9) as data: blocks in signal order.
+
+The diagram is assembled from the same pieces as the models: the device, the virtual
+environment, and every effect the scene names, each placed by its ``stage`` through
+:func:`hapfid.effects.by_stage` (the grouping the simulator assembles its loop from) and drawn
+with its own ``blocks`` labels. An effect the scene does not name has no block.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from .effects import STAGES, by_stage
+from .scene import Scene
+
+__all__ = ["Block", "diagram_blocks"]
+
+Model = Literal["continuous", "hybrid"]
+
+
+@dataclass(frozen=True)
+class Block:
+    """One block of the diagram.
+
+    Attributes
+    ----------
+    stage : str
+        ``"plant"`` (forward path) or a feedback-path stage (sensor, velocity, environment,
+        feedback, actuator), in signal order.
+    label : str
+        Text of the block (mathtext allowed).
+    source : str
+        ``"device"``, ``"environment"``, ``"derivative"`` or the effect's name.
+    """
+
+    stage: str
+    label: str
+    source: str
+
+
+def diagram_blocks(scene: Scene, model: Model = "continuous") -> list[Block]:
+    """Blocks of the scene's closed loop, in signal order from the device around the loop.
+
+    Parameters
+    ----------
+    scene : Scene
+    model : {"continuous", "hybrid"}
+        Fig. 1b (continuous) or Fig. 9 (hybrid: sampler, backward difference, ZOH).
+
+    Returns
+    -------
+    list of Block
+        The device first, then the feedback path: sensor, velocity, virtual environment,
+        feedback and actuator stages.
+    """
+    T = scene.sample_period_s
+    # Effects are visited stage by stage in signal order; an effect may place blocks on other
+    # stages than its own (sampling: the sampler and the zero-order hold).
+    placed: dict[str, list[Block]] = {s: [] for s in STAGES}
+    for effects in by_stage(scene.effects).values():
+        for effect in effects:
+            for stage, label in effect.blocks(model, T):
+                placed[stage].append(Block(stage, label, effect.name))
+    device = [Block("plant", f"device $1/(ms^2+bs)$\nm = {scene.m * 1e3:g} g, "
+                             f"b = {scene.b:g} N s/m", "device"), *placed["plant"]]
+    velocity = placed["velocity"]
+    if scene.B > 0 and not any(b.source == "sampling" for b in velocity):
+        velocity = [Block("velocity", "derivative $s$", "derivative"), *velocity]
+    env = Block("environment", _environment_label(scene), "environment")
+    return [*device, *placed["sensor"], *velocity, env, *placed["feedback"],
+            *placed["actuator"]]
+
+
+def _environment_label(scene: Scene) -> str:
+    kind = scene.environment.type
+    if kind == "spring":
+        return f"spring K\nK = {scene.K:g} N/m"
+    if kind == "damper":
+        return f"damper B $\\cdot v$\nB = {scene.B:g} N s/m"
+    return f"spring-damper $K x + B v$\nK = {scene.K:g} N/m, B = {scene.B:g} N s/m"

@@ -1,0 +1,53 @@
+# Block diagrams drawn from scenes (paper Figs. 1b and 9) and the virtual environments (Fig. 1c).
+
+DIAGRAMS = config["diagrams"]
+
+
+rule block_diagram:
+    message:
+        "Block diagram {wildcards.fig} from its scene's effects"
+    input:
+        scene=lambda wc: DIAGRAMS[wc.fig]["scene"],
+    output:
+        pdf=report(
+            out("{fig}.pdf"),
+            caption="../report/block_diagram.rst",
+            category="System models (section 2, Appendix)",
+        ),
+        png=out("{fig}.png"),
+        prov=out("{fig}.prov.json"),
+    params:
+        model=lambda wc: DIAGRAMS[wc.fig]["model"],
+    wildcard_constraints:
+        fig="|".join(DIAGRAMS),
+    log:
+        out("logs/{fig}.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/block_diagram.py"
+
+
+rule virtual_environments:
+    message:
+        "Fig. 1c: the three virtual environments"
+    output:
+        pdf=report(
+            out("fig01c_virtual_environments.pdf"),
+            caption="../report/fig01c.rst",
+            category="System models (section 2, Appendix)",
+        ),
+        png=out("fig01c_virtual_environments.png"),
+        prov=out("fig01c_virtual_environments.prov.json"),
+    log:
+        out("logs/fig01c_virtual_environments.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/fig01c.py"
+
+
+rule diagrams_all:
+    input:
+        rules.virtual_environments.output,
+        expand(out("{fig}.{ext}"), fig=DIAGRAMS, ext=["pdf", "png", "prov.json"]),

@@ -15,7 +15,9 @@ def main(smk) -> None:
         band_rad_s=tuple(spec["band_rad_s"]), n_points=spec["n_points"], weight=spec["weight"],
     )
     record = provenance_record(rule=smk.rule, inputs={"scene": smk.input.scene},
-                               params={"sweep": smk.wildcards.sweep, "chunk": chunk, **spec})
+                               params={"sweep": smk.wildcards.sweep, "chunk": chunk, **spec},
+                               config=smk.config,
+                               config_paths=[f"sweeps.{smk.wildcards.sweep}"])
     write_parquet(table, smk.output.table, record)
     print(f"chunk {chunk}: {len(table)} scenes, {table.solve_time_s.sum():.2f} s solving",
           file=sys.stderr)

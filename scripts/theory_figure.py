@@ -18,6 +18,7 @@ def main(smk) -> None:
     record = provenance_record(
         rule=smk.rule, inputs={"scene": smk.input.scene},
         params={"figure": smk.wildcards.fig, "spec": dict(spec), "n_points": smk.params.n_points},
+        config=smk.config, config_paths=[f"theory.figures.{smk.wildcards.fig}", "theory.n_points"],
     )
     save_figure(fig, smk.output.pdf.removesuffix(".pdf"), record)
     print(f"wrote {smk.output.pdf} ({len(list(scene.variants()))} variants)", file=sys.stderr)

@@ -12,11 +12,18 @@ above it in the chain marked stale.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .provenance import PARQUET_KEY, file_sha256, read_parquet_provenance, sidecar_path
+from .provenance import (
+    PARQUET_KEY,
+    config_value,
+    file_sha256,
+    read_parquet_provenance,
+    sidecar_path,
+)
 
 __all__ = ["AuditNode", "audit", "format_audit", "read_provenance"]
 
@@ -37,6 +44,9 @@ class AuditNode:
         The file's own provenance record, if it has one.
     children : list of AuditNode
         Its recorded inputs.
+    param_changes : list of (str, Any, Any)
+        Config parameters recorded by this output whose value in the current config differs:
+        ``(dotted path, recorded, current)``.
     """
 
     path: str
@@ -45,6 +55,7 @@ class AuditNode:
     current_sha256: str | None
     record: dict[str, Any] | None = None
     children: list[AuditNode] = field(default_factory=list)
+    param_changes: list[tuple[str, Any, Any]] = field(default_factory=list)
 
     @property
     def status(self) -> str:
@@ -57,14 +68,14 @@ class AuditNode:
 
     @property
     def problems(self) -> list[AuditNode]:
-        """Every missing or changed file in this subtree."""
-        own = [self] if self.status != "ok" else []
+        """Every missing or changed file, or file with changed parameters, in this subtree."""
+        own = [self] if self.status != "ok" or self.param_changes else []
         return own + [p for c in self.children for p in c.problems]
 
     @property
     def stale(self) -> bool:
         """True when anything this file was made from has changed or gone."""
-        return any(c.problems for c in self.children)
+        return bool(self.param_changes) or any(c.problems for c in self.children)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form (for ``hapfid audit --json``)."""
@@ -74,6 +85,8 @@ class AuditNode:
             "recorded_sha256": self.recorded_sha256, "current_sha256": self.current_sha256,
             "rule": rec.get("rule"), "params": rec.get("params"), "code": rec.get("code"),
             "source": rec.get("source"),
+            "param_changes": [{"path": p, "recorded": a, "current": b}
+                              for p, a, b in self.param_changes],
             "children": [c.to_dict() for c in self.children],
         }
 
@@ -96,7 +109,9 @@ def read_provenance(path: str | Path) -> dict[str, Any] | None:
     return None
 
 
-def audit(path: str | Path, root: str | Path = ".") -> AuditNode:
+def audit(
+    path: str | Path, root: str | Path = ".", config: Mapping[str, Any] | None = None
+) -> AuditNode:
     """Audit ``path`` (a figure, table, parquet output or its sidecar) back to its raw inputs.
 
     Parameters
@@ -105,6 +120,9 @@ def audit(path: str | Path, root: str | Path = ".") -> AuditNode:
         The output to audit.
     root : str or Path
         Directory that recorded relative paths are relative to (the workflow's directory).
+    config : mapping, optional
+        The current workflow configuration; every parameter an output recorded from the
+        config (``record["config"]``) is compared with it and a change is named.
 
     Returns
     -------
@@ -129,12 +147,29 @@ def audit(path: str | Path, root: str | Path = ".") -> AuditNode:
             f"{target}: no provenance record (no {sidecar_path(target).name} sidecar and no "
             f"'{PARQUET_KEY}' parquet metadata); is it a hapfid output?"
         )
-    node = AuditNode(str(path), "output", None, file_sha256(target), record)
-    node.children = _inputs(record, root, seen={str(target.resolve())})
+    node = AuditNode(str(path), "output", None, file_sha256(target), record,
+                     param_changes=_param_changes(record, config))
+    node.children = _inputs(record, root, seen={str(target.resolve())}, config=config)
     return node
 
 
-def _inputs(record: dict[str, Any], root: Path, seen: set[str]) -> list[AuditNode]:
+def _param_changes(record: dict[str, Any], config: Mapping[str, Any] | None):
+    if config is None:
+        return []
+    changes = []
+    for dotted, recorded in (record.get("config") or {}).items():
+        try:
+            current = config_value(config, dotted)
+        except KeyError:
+            current = None
+        if json.dumps(current, sort_keys=True, default=str) != json.dumps(recorded,
+                                                                           sort_keys=True):
+            changes.append((dotted, recorded, current))
+    return changes
+
+
+def _inputs(record: dict[str, Any], root: Path, seen: set[str],
+            config: Mapping[str, Any] | None) -> list[AuditNode]:
     children = []
     for role, entries in (record.get("inputs") or {}).items():
         for entry in entries:
@@ -146,7 +181,8 @@ def _inputs(record: dict[str, Any], root: Path, seen: set[str]) -> list[AuditNod
             if current is not None and key not in seen:
                 child.record = read_provenance(file)
                 if child.record is not None:
-                    child.children = _inputs(child.record, root, seen | {key})
+                    child.param_changes = _param_changes(child.record, config)
+                    child.children = _inputs(child.record, root, seen | {key}, config)
             children.append(child)
     return children
 
@@ -160,12 +196,17 @@ def format_audit(node: AuditNode) -> str:
         lines.append("")
         lines.append(f"STALE: {node.path} no longer matches what made it:")
         for p in problems:
-            what = "is missing" if p.status == "missing" else (
-                f"changed (recorded {p.recorded_sha256[:12]}, now {p.current_sha256[:12]})")
-            lines.append(f"  - {p.role} {p.path} {what}")
+            if p.status != "ok":
+                what = "is missing" if p.status == "missing" else (
+                    f"changed (recorded {p.recorded_sha256[:12]}, now {p.current_sha256[:12]})")
+                lines.append(f"  - {p.role} {p.path} {what}")
+            for dotted, old, new in p.param_changes:
+                lines.append(f"  - parameter {dotted} of {p.path} changed in the config: "
+                             f"recorded {json.dumps(old)}, now {json.dumps(new)}")
     else:
         lines.append("")
-        lines.append(f"OK: every input of {node.path} still has its recorded hash.")
+        lines.append(f"OK: every input of {node.path} still has its recorded hash"
+                     + (" and every recorded parameter its value." if _has_config(node) else "."))
     return "\n".join(lines)
 
 
@@ -189,6 +230,10 @@ def _format(node: AuditNode, lines: list[str], prefix: str, last: bool, top: boo
     child_prefix = prefix + ("" if top else ("    " if last else "│   "))
     for i, child in enumerate(node.children):
         _format(child, lines, child_prefix, i == len(node.children) - 1, top=False)
+
+
+def _has_config(node: AuditNode) -> bool:
+    return bool((node.record or {}).get("config")) or any(_has_config(c) for c in node.children)
 
 
 def _short(source: Any) -> str:

@@ -12,7 +12,7 @@ import json
 import os
 import platform
 import subprocess
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from functools import cache
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -22,6 +22,7 @@ __all__ = [
     "PARQUET_KEY",
     "TRACKED_PACKAGES",
     "code_version",
+    "config_value",
     "creation_time",
     "file_sha256",
     "package_versions",
@@ -102,6 +103,8 @@ def provenance_record(
     inputs: Mapping[str, str | Path | list[str | Path]] | None = None,
     params: Mapping[str, Any] | None = None,
     extra: Mapping[str, Any] | None = None,
+    config: Mapping[str, Any] | None = None,
+    config_paths: Sequence[str] = (),
 ) -> dict[str, Any]:
     """Build the provenance record of one output.
 
@@ -115,6 +118,12 @@ def provenance_record(
         The parameters used (JSON-serializable).
     extra : mapping, optional
         Anything else worth recording (e.g. a capture's source).
+    config : mapping, optional
+        The workflow configuration the parameters came from.
+    config_paths : sequence of str
+        Dotted paths into ``config`` (e.g. ``"theory.n_points"``) whose values made this
+        output; they are recorded so that ``hapfid audit`` can name a parameter that has
+        changed in the config since.
 
     Returns
     -------
@@ -135,9 +144,22 @@ def provenance_record(
         "packages": package_versions(),
         "created": creation_time(),
     }
+    if config_paths:
+        record["config"] = {path: _jsonable(config_value(config or {}, path))
+                            for path in config_paths}
     if extra:
         record.update(_jsonable(dict(extra)))
     return record
+
+
+def config_value(config: Mapping[str, Any], path: str) -> Any:
+    """The value at a dotted ``path`` of a nested mapping (``KeyError`` names the path)."""
+    node: Any = config
+    for key in path.split("."):
+        if not isinstance(node, Mapping) or key not in node:
+            raise KeyError(f"config has no {path!r} (missing {key!r})")
+        node = node[key]
+    return node
 
 
 def sidecar_path(output: str | Path) -> Path:

@@ -1,0 +1,74 @@
+"""``hapfid audit``, ``hapfid diff`` and ``hapfid release``: provenance and releases."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import yaml
+
+from .audit import audit, format_audit
+from .cli import Runner, subcommand
+from .release import diff_releases, write_manifest
+
+__all__: list[str] = []
+
+
+@subcommand("audit", "trace an output back to its captures, study files, scenes and code")
+def _audit(parser: argparse.ArgumentParser) -> Runner:
+    parser.add_argument("path", help="a figure, table or parquet output (or its .prov.json)")
+    parser.add_argument("--root", default=".", help="workflow directory (default: .)")
+    parser.add_argument("--config", default="config/config.yaml",
+                        help="current workflow config, to name changed parameters "
+                             "(default: config/config.yaml under --root; '' to skip)")
+    parser.add_argument("--json", action="store_true", help="machine-readable output")
+    return _run_audit
+
+
+def _run_audit(args: argparse.Namespace) -> int:
+    root = Path(args.root)
+    config = None
+    if args.config:
+        config_file = root / args.config
+        if config_file.is_file():
+            config = yaml.safe_load(config_file.read_text())
+    try:
+        node = audit(args.path, root=root, config=config)
+    except (FileNotFoundError, ValueError) as exc:
+        print(f"hapfid audit: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(node.to_dict(), indent=2) if args.json else format_audit(node))
+    return 1 if node.problems else 0
+
+
+@subcommand("diff", "which figures and tables differ between two releases, and which numbers")
+def _diff(parser: argparse.ArgumentParser) -> Runner:
+    parser.add_argument("release_a", help="results/{release} directory or release name")
+    parser.add_argument("release_b", help="results/{release} directory or release name")
+    parser.add_argument("--rtol", type=float, default=0.0,
+                        help="relative tolerance below which a number has not moved")
+    return _run_diff
+
+
+def _release_dir(name: str) -> Path:
+    path = Path(name)
+    return path if path.is_dir() else Path("results") / name
+
+
+def _run_diff(args: argparse.Namespace) -> int:
+    try:
+        diff = diff_releases(_release_dir(args.release_a), _release_dir(args.release_b),
+                             rtol=args.rtol)
+    except FileNotFoundError as exc:
+        print(f"hapfid diff: {exc}", file=sys.stderr)
+        return 2
+    print(diff.format())
+    return 0 if not (diff.added or diff.removed or diff.changed) else 1
+
+
+@subcommand("release", "write the MANIFEST of a release directory (the workflow does this)")
+def _release(parser: argparse.ArgumentParser) -> Runner:
+    parser.add_argument("release", help="results/{release} directory or release name")
+    return lambda args: print(write_manifest(_release_dir(args.release))) or 0

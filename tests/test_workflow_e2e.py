@@ -123,3 +123,42 @@ def test_a_finished_release_is_not_silently_overwritten(workdir):
         assert "finished release" in run.stdout + run.stderr
     finally:
         config.write_text(original)
+
+
+def test_report_builds_self_contained(workdir):
+    report = workdir / "report.html"
+    run = subprocess.run([*SNAKEMAKE, "--report", str(report)], cwd=workdir,
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    html = report.read_text(errors="replace")
+    assert report.stat().st_size > 100_000
+    for name in ("fig03_spring", "fig01b_block_diagram", "spring_damper_delay_grid_summary"):
+        assert name in html
+    assert "Rendered dynamics (sections 2-4)" in html
+
+
+def test_audit_names_a_changed_scene_and_a_changed_parameter(workdir):
+    from hapfid.cli import main
+
+    fig = "results/e2e/fig03_spring.pdf"
+    cwd = os.getcwd()
+    os.chdir(workdir)
+    try:
+        assert main(["audit", fig]) == 0
+        config = workdir / "config" / "config.yaml"
+        scene = workdir / "config" / "scenes" / "fig03_spring.yaml"
+        original_config, original_scene = config.read_text(), scene.read_text()
+        try:
+            scene.write_text(original_scene + "\n# edited\n")
+            config.write_text(original_config.replace("n_points: 200", "n_points: 300", 1))
+            from hapfid.audit import audit, format_audit
+
+            text = format_audit(audit(fig, config=yaml.safe_load(config.read_text())))
+            assert "config/scenes/fig03_spring.yaml changed" in text
+            assert "parameter theory.n_points" in text and "recorded 200, now 300" in text
+            assert main(["audit", fig]) == 1
+        finally:
+            config.write_text(original_config)
+            scene.write_text(original_scene)
+    finally:
+        os.chdir(cwd)

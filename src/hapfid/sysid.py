@@ -7,8 +7,9 @@ capture, :func:`identify_mbk`
    so the force *at* ``t_k`` is ``(F_{k-1} + F_k) / 2``, the same half-sample correction
    (``e^{-j w T/2}``, here with ``cos(w T/2)`` for the hold's ``sinc(w T/2)``, which differ
    by < 0.2 % below 25 Hz at 1 kHz) that :func:`hapfid.estimate_impedance` applies in the
-   frequency domain (``align="zoh"``). Without it (``align="samples"``) a spring ``k`` reads
-   about ``k T / 2`` of extra damping;
+   frequency domain (``align="zoh"``). Without it (``align="samples"``) the force leads the
+   motion by half a sample and ``b`` is biased by about ``(k - m w^2) T / 2`` at the
+   frequencies that dominate the fit (``+k T / 2`` for a spring driven slowly);
 2. low-passes force and position with the same zero-phase Butterworth filter (``filtfilt``):
    a linear filter applied to both sides keeps ``f = m x'' + b x' + k x`` exact, so the
    cut-off only decides which band dominates the fit and how much noise enters;

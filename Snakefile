@@ -17,6 +17,7 @@ include: "workflow/rules/capture.smk"
 include: "workflow/rules/estimate.smk"
 include: "workflow/rules/diagrams.smk"
 include: "workflow/rules/sweep.smk"
+include: "workflow/rules/characterize.smk"
 include: "workflow/rules/release.smk"
 
 
@@ -28,3 +29,4 @@ rule all:
         rules.estimate_all.input,
         rules.diagrams_all.input,
         rules.sweep_all.input,
+        rules.characterize_all.input,

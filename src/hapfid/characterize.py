@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
 from typing import Any, Literal
@@ -67,13 +67,14 @@ __all__ = [
     "ade",
     "characterization_grid",
     "characterize_scene",
+    "characterize_with",
     "fit_mbk",
     "mbk_impedance",
     "quadrature_weights",
     "weight_values",
 ]
 
-Weight = Literal["linear", "log"] | Callable[[np.ndarray], np.ndarray]
+Weight = Literal["linear", "log", "per_decade"] | Callable[[np.ndarray], np.ndarray]
 Rule = Literal["trapezoid", "log_trapezoid"]
 Spacing = Literal["log", "linear"]
 
@@ -138,9 +139,11 @@ def weight_values(weight: Weight, omega: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    weight : {"linear", "log"} or callable
+    weight : {"linear", "log", "per_decade"} or callable
         ``"linear"``: ``W = 1``. ``"log"``: ``W = max(ln w, 0)`` (zero below 1 rad/s; see
-        the module docstring). A callable must return finite values >= 0.
+        the module docstring). ``"per_decade"``: ``W = 1 / w``, equal weight per decade
+        (``W dw = d ln w``; not the paper's, for comparison). A callable must return finite
+        values >= 0.
     omega : ndarray
         Angular frequencies in rad/s.
 
@@ -158,7 +161,11 @@ def weight_values(weight: Weight, omega: np.ndarray) -> np.ndarray:
         return np.ones_like(w)
     if weight == "log":
         return np.maximum(np.log(w), 0.0)
-    raise CharacterizationError(f"weight = {weight!r}: choose 'linear', 'log' or a callable")
+    if weight == "per_decade":
+        return 1.0 / w
+    raise CharacterizationError(
+        f"weight = {weight!r}: choose 'linear', 'log', 'per_decade' or a callable"
+    )
 
 
 def quadrature_weights(
@@ -555,6 +562,30 @@ def characterize_scene(
     kwargs = {"human_force": human_force} if model == "hybrid" else {}
     Z = closed_loop_impedance(scene, omega, model, **kwargs)
     return fit_mbk(Z, omega, weight, band, rule, tol=tol)
+
+
+def characterize_with(
+    scene: Scene, band: tuple[float, float], weight: Weight, settings: Mapping[str, Any]
+) -> MBKFit:
+    """:func:`characterize_scene` with the workflow's ``characterize`` settings mapping.
+
+    Parameters
+    ----------
+    scene : Scene
+        The display.
+    band : (float, float)
+        Characterization band in rad/s.
+    weight : {"linear", "log", "per_decade"} or callable
+        The weighting function.
+    settings : mapping
+        ``n_points`` and optional ``spacing``, ``rule``, ``model``, ``tol`` (config section
+        ``characterize``).
+    """
+    return characterize_scene(
+        scene, band, settings["n_points"], weight, model=settings.get("model", "continuous"),
+        spacing=settings.get("spacing", "log"), rule=settings.get("rule", "trapezoid"),
+        tol=settings.get("tol", DEFAULT_TOL),
+    )
 
 
 # --- validation ---------------------------------------------------------------------------

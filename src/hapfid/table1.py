@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import least_squares
 
-from .characterize import MBKFit, Weight, characterize_scene
+from .characterize import MBKFit, Weight, characterize_with
 from .scene import Scene
 
 __all__ = [
@@ -58,10 +58,7 @@ _FREE_FIELDS = ("device.mass_kg", "environment.damping_Ns_per_m", "environment.s
 
 
 def _fit(scene: Scene, settings: Mapping[str, Any], weight: Weight) -> MBKFit:
-    return characterize_scene(
-        scene, tuple(settings["band_rad_s"]), settings["n_points"], weight,
-        model=settings.get("model", "continuous"), rule=settings.get("rule", "trapezoid"),
-    )
+    return characterize_with(scene, tuple(settings["band_rad_s"]), weight, settings)
 
 
 def table1(scene: Scene, settings: Mapping[str, Any]) -> pd.DataFrame:
@@ -72,7 +69,9 @@ def table1(scene: Scene, settings: Mapping[str, Any]) -> pd.DataFrame:
     scene : Scene
         The spring-damper display.
     settings : mapping
-        ``band_rad_s`` (w1, w2), ``n_points``, optional ``model`` and ``rule``.
+        ``band_rad_s`` (w1, w2) and the ``characterize`` settings (``n_points``, optional
+        ``spacing``, ``rule``, ``model``, ``tol``; see
+        :func:`hapfid.characterize.characterize_with`).
 
     Returns
     -------

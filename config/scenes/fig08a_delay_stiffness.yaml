@@ -1,0 +1,23 @@
+name: fig08a_delay_stiffness
+description: >
+  Paper Fig. 8a / section 6.3.2: effect of time delay on stiffness. Spring-damper K = 75 N/m,
+  B = 2 N s/m, velocity filter at 150 Hz, external delays t_d = 0, 3, 6, 9, 12 and 15 ms (all
+  inside the stability boundary K (T/2 + t_d) < b + B). Device: the paper's identified Phantom
+  Premium 1.5 joint (m = 94 g, b = 0.10 N s/m, section 6.2), T = 1 ms. Excitation: the
+  paper's chirp from 0.1 to 25 Hz (section 6.2); 1 N peak and 40 s (we chose them so that the
+  system identification is well conditioned: about 13 mm at low frequency).
+device: {mass_kg: 0.094, damping_Ns_per_m: 0.10}
+environment: {type: spring_damper, stiffness_N_per_m: 75.0, damping_Ns_per_m: 2.0}
+render: {sample_period_s: 0.001}
+effects:
+  sampling: {}
+  velocity_filter: {cutoff_hz: 150.0}
+  delay: {delay_s: 0.0}
+excitation: {type: chirp, amplitude_N: 1.0, duration_s: 40.0, seed: 8, f_start_hz: 0.1, f_stop_hz: 25.0}
+variants:
+  - {id: td00ms, label: "t_d = 0 ms", set: {effects.delay.delay_s: 0.0}}
+  - {id: td03ms, label: "t_d = 3 ms", set: {effects.delay.delay_s: 0.003}}
+  - {id: td06ms, label: "t_d = 6 ms", set: {effects.delay.delay_s: 0.006}}
+  - {id: td09ms, label: "t_d = 9 ms", set: {effects.delay.delay_s: 0.009}}
+  - {id: td12ms, label: "t_d = 12 ms", set: {effects.delay.delay_s: 0.012}}
+  - {id: td15ms, label: "t_d = 15 ms", set: {effects.delay.delay_s: 0.015}}

@@ -1,0 +1,28 @@
+"""Rule script: how Fig. 8's claims depend on the characterization band and weight."""
+
+import sys
+
+from hapfid import load_scene
+from hapfid.fig08 import slope_sensitivity
+from hapfid.plots import save_figure
+from hapfid.plots.fig08 import sensitivity_figure
+from hapfid.provenance import provenance_record
+from hapfid.tables import write_table
+
+
+def main(smk) -> None:
+    scenes = {"a": load_scene(smk.input.a), "b": load_scene(smk.input.b)}
+    settings, spec = dict(smk.params.settings), smk.params.sensitivity
+    table = slope_sensitivity(scenes, settings, spec["upper_hz"],
+                              {w: w for w in spec["weights"]})
+    record = provenance_record(rule=smk.rule, inputs={"a": smk.input.a, "b": smk.input.b},
+                               params={**settings, **spec})
+    write_table(table, smk.output.csv.removesuffix(".csv"), record,
+                caption="Fig. 8 claims against the characterization band and weight")
+    save_figure(sensitivity_figure(table, scenes), smk.output.pdf.removesuffix(".pdf"), record)
+    print(table.to_string(), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.stderr = open(snakemake.log[0], "w")  # noqa: F821
+    main(snakemake)  # noqa: F821

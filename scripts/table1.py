@@ -1,0 +1,37 @@
+"""Rule script: Table 1, or one of the analyses behind its scene (search, sensitivity, readings)."""
+
+import sys
+
+from hapfid import load_scene
+from hapfid import table1 as t1
+from hapfid.provenance import provenance_record
+from hapfid.tables import write_table
+
+CAPTIONS = {
+    "table1_optimal_mbk": "Table 1: optimal M, B, K for the linear and logarithmic weights",
+    "table1_search": "Table 1 search: linear row matched per (cut-off, delay) family",
+    "table1_sensitivity": "Table 1 sensitivity: d ln(fit) / d ln(parameter)",
+    "table1_log_readings": "Table 1 log row under each reading of W = log(w)",
+}
+
+
+def main(smk) -> None:
+    scene, settings, name = load_scene(smk.input.scene), dict(smk.params.settings), smk.params.name
+    search = smk.params.search
+    compute = {
+        "table1_optimal_mbk": lambda: t1.table1(scene, settings),
+        "table1_search": lambda: t1.family_search(
+            scene, settings, search["cutoffs_rad_s"], search["delays_s"], t1.READINGS),
+        "table1_sensitivity": lambda: t1.sensitivity(scene, settings),
+        "table1_log_readings": lambda: t1.weight_readings(scene, settings),
+    }
+    table = compute[name]()
+    record = provenance_record(rule=smk.rule, inputs={"scene": smk.input.scene},
+                               params={"table": name, **settings, "search": dict(search)})
+    write_table(table, smk.output.csv.removesuffix(".csv"), record, caption=CAPTIONS[name])
+    print(table.to_string(), file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.stderr = open(snakemake.log[0], "w")  # noqa: F821
+    main(snakemake)  # noqa: F821

@@ -1,0 +1,140 @@
+"""Fig. 8: characterized stiffness / damping against delay and cut-off, every layer on one axes.
+
+Theory is drawn as a line, system identification as markers with +- sd error bars, perceived
+dynamics as mean +- sd markers. The paper's claims are printed on the panel as numbers
+measured on each layer (:func:`hapfid.fig08.claims`), beside the reference they are claimed
+against (``-K`` for the damping slope, ``K`` for the stiffness, ``b`` and ``b + B`` for the
+cut-off panel).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from ..fig08 import PANELS, claims
+from ..scene import Scene
+from .style import apply_style
+
+__all__ = ["fig08_panel", "sensitivity_figure"]
+
+_STYLE = {
+    "theory": {"fmt": "-", "marker": "o", "markersize": 3, "zorder": 3},
+    "sysid": {"fmt": "s", "markersize": 5, "capsize": 3, "zorder": 4},
+    "perceived": {"fmt": "D", "markersize": 5, "capsize": 3, "mfc": "none", "zorder": 5},
+}
+_TITLES = {
+    "a": "(a) effect of delay on stiffness",
+    "b": "(b) effect of delay on damping",
+    "c": "(c) effect of low-pass cut-off on damping",
+}
+_YLABEL = {"stiffness_N_per_m": "stiffness (N/m)", "damping_Ns_per_m": "damping (N s/m)"}
+
+
+def fig08_panel(
+    panel: str, layers: Mapping[str, pd.DataFrame], scene: Scene, note: str = ""
+) -> plt.Figure:
+    """One Fig. 8 panel with every layer and the claims measured on each.
+
+    Parameters
+    ----------
+    panel : {"a", "b", "c"}
+    layers : mapping
+        Layer name (theory, sysid, perceived) -> layer table of this panel.
+    scene : Scene
+        The panel's base scene (K, B, b for the reference lines).
+    note : str
+        How the theory layer was characterized (band, weight), printed under the axes.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    apply_style()
+    fig, ax = plt.subplots(figsize=(3.6, 3.0), layout="constrained")
+    delay_axis = PANELS[panel][2] == "delay_s"
+    scale = 1e3 if delay_axis else 1.0
+    lines = []
+    for name, layer in layers.items():
+        rows = layer.sort_values("x")
+        x, y = rows["x"].to_numpy() * scale, rows["value"].to_numpy()
+        sd = rows["sd"].to_numpy()
+        err = None if np.all(np.isnan(sd)) else np.nan_to_num(sd)
+        ax.errorbar(x, y, yerr=err, label=f"{name} (n = {int(rows['n'].max())})",
+                    **_STYLE.get(name, {"fmt": "x"}))
+        lines.append(_claim_text(panel, name, rows, scene))
+    _reference(ax, panel, scene, layers)
+    ax.set_xlabel("external delay $t_d$ (ms)" if delay_axis else "cut-off frequency (Hz)")
+    if not delay_axis:
+        ax.set_xscale("log")
+    ax.set_ylabel(_YLABEL[PANELS[panel][0]])
+    ax.set_title(_TITLES[panel])
+    ax.legend(loc="best")
+    text = "\n".join(lines + ([note] if note else []))
+    ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=6, va="bottom", ha="left",
+            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "0.8"})
+    return fig
+
+
+def _claim_text(panel: str, name: str, rows: pd.DataFrame, scene: Scene) -> str:
+    if panel == "c":
+        first, last = rows.iloc[0], rows.iloc[-1]
+        return (f"{name}: B({first['x']:g} Hz) = {first['value']:.3f} (b = {scene.b:.3g}), "
+                f"B({last['x']:g} Hz) = {last['value']:.3f} (b + B = {scene.b + scene.B:.3g})")
+    c = claims(rows, scene)
+    if panel == "a":
+        return (f"{name}: change over {1e3 * c['x_range_s']:.0f} ms = {c['change']:+.2f} N/m "
+                f"({100 * c['change_rel']:+.1f} %)")
+    return (f"{name}: slope = {c['slope_N_per_m']:.1f} N/m = "
+            f"{c['slope_over_minus_K']:.2f} x (-K = {-scene.K:g})")
+
+
+def _reference(ax: plt.Axes, panel: str, scene: Scene, layers: Mapping[str, pd.DataFrame]):
+    if panel == "a":
+        ax.axhline(scene.K, color="0.5", linestyle=":", linewidth=0.8, label=f"K = {scene.K:g}")
+    elif panel == "b":
+        base = next(iter(layers.values())).sort_values("x")
+        x = base["x"].to_numpy()
+        start = scene.b + scene.B - scene.K * (scene.total_delay_s - scene.delay_s)
+        ax.plot(1e3 * x, start - scene.K * x, color="0.5", linestyle=":", linewidth=0.8,
+                label="b + B - K tau (paper)")
+    else:
+        for value, label in ((scene.b, "b"), (scene.b + scene.B, "b + B")):
+            ax.axhline(value, color="0.5", linestyle=":", linewidth=0.8, label=label)
+
+
+def sensitivity_figure(table: pd.DataFrame, scenes: Mapping[str, Scene]) -> plt.Figure:
+    """Damping slope / (-K) and stiffness change against the band's upper edge, per weight.
+
+    Parameters
+    ----------
+    table : DataFrame
+        :func:`hapfid.fig08.slope_sensitivity` output.
+    scenes : mapping
+        ``{"a": scene, "b": scene}`` (for the titles).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    apply_style()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(7.2, 2.8), layout="constrained")
+    for weight, rows in table.groupby("weight", sort=False):
+        rows = rows.sort_values("band_upper_hz")
+        left.semilogx(rows["band_upper_hz"], rows["damping_slope_over_minus_K"], "o-",
+                      label=str(weight))
+        right.semilogx(rows["band_upper_hz"], 100 * rows["stiffness_change_rel"], "o-",
+                       label=str(weight))
+    left.axhline(1.0, color="0.5", linestyle=":", label="paper: slope = -K")
+    right.axhline(0.0, color="0.5", linestyle=":", label="paper: no change")
+    left.set_ylabel("damping slope / (-K)")
+    left.set_title(f"panel b (K = {scenes['b'].K:g} N/m): slope of damping vs delay")
+    right.set_ylabel("stiffness change over delay range (%)")
+    right.set_title(f"panel a (K = {scenes['a'].K:g} N/m): stiffness change")
+    for a in (left, right):
+        a.set_xlabel("upper edge of the characterization band (Hz)")
+        a.legend(loc="best")
+    return fig

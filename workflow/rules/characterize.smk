@@ -1,0 +1,162 @@
+# Characterized dynamics (paper section 5, Fig. 8): Table 1, Fig. 6, the Fig. 8 theory layer
+# and the Fig. 8 figure that draws every configured layer (theory, sysid, perceived).
+
+CHAR = config["characterize"]
+CHAR_SETTINGS = {k: CHAR[k] for k in ("n_points", "spacing", "rule", "model", "tol")}
+TABLE1 = config["table1"]
+TABLE1_SETTINGS = {**CHAR_SETTINGS, "band_rad_s": TABLE1["band_rad_s"]}
+TABLE1_TABLES = ["table1_optimal_mbk", "table1_search", "table1_sensitivity", "table1_log_readings"]
+FIG08 = config["fig08"]
+FIG08_SETTINGS = {**CHAR_SETTINGS, **FIG08["characterize"]}
+FIG08_FIGURES = {
+    "a": "fig08a_delay_stiffness",
+    "b": "fig08b_delay_damping",
+    "c": "fig08c_cutoff_damping",
+}
+
+
+rule table1:
+    message:
+        "{wildcards.table}: optimal mass-damper-spring models of the Table 1 display (section 5.4)"
+    input:
+        scene=TABLE1["scene"],
+    output:
+        csv=report(
+            out("{table}.csv"),
+            caption="../report/table1.rst",
+            category="Characterized dynamics (section 5)",
+        ),
+        md=out("{table}.md"),
+        tex=out("{table}.tex"),
+        prov=out("{table}.prov.json"),
+    params:
+        name=lambda wc: wc.table,
+        settings=TABLE1_SETTINGS,
+        search=TABLE1["search"],
+    wildcard_constraints:
+        table="|".join(TABLE1_TABLES),
+    log:
+        out("logs/{table}.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/table1.py"
+
+
+rule fig06:
+    message:
+        "Fig. 6: the Table 1 display against three MBK models, ADE per band"
+    input:
+        scene=config["fig06"]["scene"],
+    output:
+        pdf=report(
+            out("fig06_mbk_models.pdf"),
+            caption="../report/fig06.rst",
+            category="Characterized dynamics (section 5)",
+        ),
+        png=out("fig06_mbk_models.png"),
+        prov=out("fig06_mbk_models.prov.json"),
+        csv=report(
+            out("fig06_ade_bands.csv"),
+            caption="../report/fig06.rst",
+            category="Characterized dynamics (section 5)",
+        ),
+        md=out("fig06_ade_bands.md"),
+        tex=out("fig06_ade_bands.tex"),
+        table_prov=out("fig06_ade_bands.prov.json"),
+    params:
+        settings=CHAR_SETTINGS,
+        bands=config["fig06"]["bands_rad_s"],
+    log:
+        out("logs/fig06_mbk_models.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/fig06.py"
+
+
+rule fig08_theory_layer:
+    message:
+        "Fig. 8{wildcards.panel} theory layer: optimal MBK of every condition"
+    input:
+        scene=lambda wc: FIG08["scenes"][wc.panel],
+    output:
+        layer=out("fig08/fig08{panel}_theory.parquet"),
+    params:
+        settings=FIG08_SETTINGS,
+    wildcard_constraints:
+        panel="a|b|c",
+    log:
+        out("logs/fig08/fig08{panel}_theory.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/fig08_theory_layer.py"
+
+
+rule fig08_figure:
+    message:
+        "{wildcards.fig}: layers {params.layers} on one axes"
+    input:
+        scene=lambda wc: FIG08["scenes"][wc.fig[5]],
+        layers=lambda wc: [
+            out(f"fig08/fig08{wc.fig[5]}_{layer}.parquet") for layer in FIG08["layers"]
+        ],
+    output:
+        pdf=report(
+            out("{fig}.pdf"),
+            caption="../report/fig08.rst",
+            category="Characterized and perceived dynamics (Fig. 8)",
+        ),
+        png=out("{fig}.png"),
+        prov=out("{fig}.prov.json"),
+    params:
+        panel=lambda wc: wc.fig[5],
+        layers=FIG08["layers"],
+        settings=FIG08_SETTINGS,
+    wildcard_constraints:
+        fig="|".join(FIG08_FIGURES.values()),
+    log:
+        out("logs/{fig}.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/fig08_figure.py"
+
+
+rule fig08_sensitivity:
+    message:
+        "Fig. 8 claims against the characterization band and weight"
+    input:
+        a=FIG08["scenes"]["a"],
+        b=FIG08["scenes"]["b"],
+    output:
+        pdf=report(
+            out("fig08_band_sensitivity.pdf"),
+            caption="../report/fig08_sensitivity.rst",
+            category="Characterized and perceived dynamics (Fig. 8)",
+        ),
+        png=out("fig08_band_sensitivity.png"),
+        prov=out("fig08_band_sensitivity.prov.json"),
+        csv=out("fig08_claims_sensitivity.csv"),
+        md=out("fig08_claims_sensitivity.md"),
+        tex=out("fig08_claims_sensitivity.tex"),
+        table_prov=out("fig08_claims_sensitivity.prov.json"),
+    params:
+        settings=FIG08_SETTINGS,
+        sensitivity=FIG08["sensitivity"],
+    log:
+        out("logs/fig08_band_sensitivity.log"),
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/fig08_sensitivity.py"
+
+
+rule characterize_all:
+    input:
+        expand(out("{table}.{ext}"), table=TABLE1_TABLES, ext=["csv", "md", "tex", "prov.json"]),
+        rules.fig06.output,
+        rules.fig08_sensitivity.output,
+        expand(out("fig08/fig08{panel}_theory.parquet"), panel=FIG08_FIGURES),
+        expand(out("{fig}.{ext}"), fig=FIG08_FIGURES.values(), ext=["pdf", "png", "prov.json"]),

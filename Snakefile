@@ -18,6 +18,7 @@ include: "workflow/rules/estimate.smk"
 include: "workflow/rules/diagrams.smk"
 include: "workflow/rules/sweep.smk"
 include: "workflow/rules/characterize.smk"
+include: "workflow/rules/perception.smk"
 include: "workflow/rules/release.smk"
 
 
@@ -30,3 +31,4 @@ rule all:
         rules.diagrams_all.input,
         rules.sweep_all.input,
         rules.characterize_all.input,
+        rules.perception_all.input,

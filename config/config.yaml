@@ -159,7 +159,7 @@ fig08:
     b: config/scenes/fig08b_delay_damping.yaml
     c: config/scenes/fig08c_cutoff_damping.yaml
   # Layers drawn on the Fig. 8 axes (stages append theirs: sysid, perceived).
-  layers: [theory, sysid]
+  layers: [theory, sysid, perceived]
   # Theory layer: optimal MBK over the paper's chirp band (section 6.2), linear weight.
   characterize:
     band_hz: [0.1, 25.0]

@@ -22,7 +22,7 @@ rule perception_trials:
         trials=out("perception/trials.parquet"),
     params:
         model=PERCEPTUAL_MODEL,
-        source="trial files in " + PERCEPTION["trials_dir"] if TRIAL_FILES else "synthetic participants",
+        source=f"trial files in {PERCEPTION['trials_dir']}" if TRIAL_FILES else "synthetic participants",
     log:
         out("logs/perception_trials.log"),
     conda:

@@ -1,0 +1,72 @@
+"""The perception rules in the real workflow: trial files in data/perception/ replace the
+synthetic participants, and a bad file stops the run with a message naming file, row, field."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+from conftest import ROOT
+from perception_support import model, theory
+
+from hapfid.fig08 import read_layer, write_layer
+from hapfid.perception import TRIAL_FIELDS, read_trials, synthesize_trials
+
+pytestmark = pytest.mark.slow
+
+TARGETS = ["results/perc/table2_perception_statistics.csv",
+           *(f"results/perc/fig08/fig08{p}_perceived.parquet" for p in "abc")]
+
+
+def snakemake(work: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "snakemake", "--cores", "1", *args, *TARGETS],
+                          cwd=work, capture_output=True, text=True, timeout=600)
+
+
+@pytest.fixture(scope="module")
+def work(tmp_path_factory) -> Path:
+    work = tmp_path_factory.mktemp("perception_workflow")
+    for name in ("Snakefile", "workflow", "scripts", "config"):
+        src = ROOT / name
+        (shutil.copytree(src, work / name) if src.is_dir() else shutil.copy(src, work / name))
+    (work / "data" / "perception").mkdir(parents=True)
+    (work / "data" / "captures").mkdir(parents=True)
+    config = yaml.safe_load((work / "config" / "config.yaml").read_text())
+    config["release"] = "perc"
+    (work / "config" / "config.yaml").write_text(yaml.safe_dump(config))
+    # Stand-in theory layers, written after the scenes so the theory rule has nothing to redo:
+    # the perception rules are what this test runs.
+    for panel, rows in theory().groupby("panel"):
+        write_layer(rows, work / f"results/perc/fig08/fig08{panel}_theory.parquet",
+                    {"rule": "test"})
+    return work
+
+
+def test_trial_files_replace_synthetic_participants(work):
+    # (The synthetic path runs in tests/test_workflow_e2e.py, with an empty data/perception/.)
+    lab = synthesize_trials(theory(), model(seed=99))[list(TRIAL_FIELDS)]
+    lab["participant"] = lab["participant"].str.replace("S", "lab-")
+    lab.to_csv(work / "data/perception/lab.csv", index=False)
+    run = snakemake(work)
+    assert run.returncode == 0, run.stderr[-3000:]
+    trials, record = read_trials(work / "results/perc/perception/trials.parquet")
+    assert record["trials_source"] == "files"
+    assert set(trials["source"]) == {"data/perception/lab.csv"}
+    layer = read_layer(work / "results/perc/fig08/fig08b_perceived.parquet")
+    assert layer.attrs["provenance"]["trials_source"] == "files"
+    assert (layer["n"] == 16).all()
+    table = pd.read_csv(work / "results/perc/table2_perception_statistics.csv")
+    assert len(table) == 4
+
+    bad = lab.copy()
+    bad.loc[10, "start_extreme"] = "middle"
+    bad.to_csv(work / "data/perception/lab.csv", index=False)
+    run = snakemake(work)  # the changed file re-runs the trial rule, which refuses it
+    assert run.returncode != 0
+    log = (work / "results/perc/logs/perception_trials.log").read_text()
+    assert "data/perception/lab.csv: row 11 (line 12): field 'start_extreme'" in log

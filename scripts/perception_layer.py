@@ -3,7 +3,6 @@
 import sys
 
 from hapfid.fig08 import write_layer
-
 from hapfid.perception import perceived_layer, read_trials
 from hapfid.provenance import provenance_record
 

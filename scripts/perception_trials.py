@@ -3,8 +3,8 @@
 import sys
 
 import pandas as pd
-from hapfid.fig08 import read_layer
 
+from hapfid.fig08 import read_layer
 from hapfid.perception import collect_trials, trials_source, write_trials
 from hapfid.provenance import provenance_record
 

@@ -8,9 +8,12 @@ whose in-band ES and ED are within 5 % of theory).
 Scene: Fig. 7's spring-damper with t_d = 5 ms (``config/scenes/fig07_spring_damper_delay.yaml``),
 simulated for 120 s of white noise, without and with 10 um of position noise (encoder-like);
 shorter captures are prefixes of the same run. Errors are RMS relative errors against the
-continuous-model theory over the trusted frequencies in ``[1 rad/s, w_s*/2]`` (ES) and
-``[1 rad/s, w0/2]`` (ED). Time is the best of 3 wall times of ``estimate_impedance``, also as a
-ratio to one FFT of the same capture timed in the same process (the floor of any DFT method).
+continuous-model theory: ES pointwise (RMS) over the trusted frequencies in ``[1 rad/s, w_s*/2]``,
+and the band means of ES and ED over ``[1 rad/s, 0.2 w_s*]`` (the closing numbers of Fig. 7; ED
+pointwise at low frequency is a small real part of a large |Z| and is read as a band mean). The
+5 % criterion applies to the two band means. Time is the best of 3 wall times of
+``estimate_impedance``, also as a ratio to one FFT of the same capture timed in the same
+process (the floor of any DFT method).
 """
 
 from __future__ import annotations
@@ -36,16 +39,21 @@ NOISE_M = (0.0, 1e-5)
 TARGET_PCT = 5.0
 
 
-def _errors(scene, response) -> tuple[float, float]:
+def _errors(scene, response) -> tuple[float, float, float]:
+    """ES pointwise RMS error over [1, w_s*/2]; ES and ED band-mean errors over [1, 0.2 w_s*]."""
     w = response.omega
     th = hapfid.effective_impedances(hapfid.closed_loop_impedance(scene, w), w)
     est = response.effective()
-    out = []
-    for name, top in (("ES", math.sqrt(scene.K / scene.m) / 2), ("ED", scene.cutoff_rad_s / 2)):
-        use = response.trusted & (w >= 1.0) & (w <= top)
-        rel = est.values[name][use] / th.values[name][use] - 1.0
-        out.append(100 * float(np.sqrt(np.mean(rel**2))) if use.any() else math.nan)
-    return out[0], out[1]
+    ws = math.sqrt(scene.K / scene.m)
+    use = response.trusted & (w >= 1.0) & (w <= ws / 2)
+    rel = est.ES[use] / th.ES[use] - 1.0
+    rms = 100 * float(np.sqrt(np.mean(rel**2))) if use.any() else math.nan
+    low = response.trusted & (w >= 1.0) & (w <= 0.2 * ws)
+    if not low.any():
+        return rms, math.nan, math.nan
+    band = [100 * abs(est.values[n][low].mean() / th.values[n][low].mean() - 1)
+            for n in ("ES", "ED")]
+    return rms, band[0], band[1]
 
 
 def rows() -> list[dict]:
@@ -69,13 +77,15 @@ def rows() -> list[dict]:
                         response = run()
                     except EstimationError as exc:
                         result.append({**row, "es_rms_err_pct": math.nan,
-                                       "ed_rms_err_pct": math.nan, "seconds": math.nan,
+                                       "es_band_err_pct": math.nan,
+                                       "ed_band_err_pct": math.nan, "seconds": math.nan,
                                        "ratio_vs_one_fft": math.nan,
                                        "refused": str(exc).split(": ", 1)[-1][:80]})
                         continue
-                    es, ed = _errors(base, response)
+                    es, es_band, ed_band = _errors(base, response)
                     seconds = best_time(run, repeat=3)
-                    result.append({**row, "es_rms_err_pct": es, "ed_rms_err_pct": ed,
+                    result.append({**row, "es_rms_err_pct": es, "es_band_err_pct": es_band,
+                                   "ed_band_err_pct": ed_band,
                                    "seconds": seconds, "ratio_vs_one_fft": seconds / fft_time,
                                    "refused": ""})
     return result
@@ -89,7 +99,7 @@ def summary(table: list[dict]) -> list[dict]:
             for window in WINDOWS:
                 ok = [r["length_s"] for r in table
                       if (r["noise_m"], r["method"], r["window_points"]) == (noise, method, window)
-                      and r["es_rms_err_pct"] <= TARGET_PCT and r["ed_rms_err_pct"] <= TARGET_PCT]
+                      and r["es_band_err_pct"] <= TARGET_PCT and r["ed_band_err_pct"] <= TARGET_PCT]
                 out.append({"noise_m": noise, "method": method, "window_points": window,
                             f"shortest_length_s_within_{TARGET_PCT:g}pct": min(ok) if ok else ""})
     return out
@@ -100,7 +110,8 @@ def figure(table: list[dict]):
     apply_style()
     fig, axes = plt.subplots(2, 3, figsize=(9, 5.4), layout="constrained", sharex=True)
     for row_i, noise in enumerate(NOISE_M):
-        for col, (key, label) in enumerate((("es_rms_err_pct", "ES"), ("ed_rms_err_pct", "ED"))):
+        for col, (key, label) in enumerate((("es_rms_err_pct", "ES RMS"),
+                                            ("ed_band_err_pct", "low-frequency ED"))):
             ax = axes[row_i, col]
             for method, ls in zip(METHODS, ("-", "--"), strict=True):
                 for i, window in enumerate(WINDOWS):
@@ -109,7 +120,7 @@ def figure(table: list[dict]):
                     x, y = zip(*pts, strict=True)
                     ax.loglog(x, y, ls, color=f"C{i}", label=f"{method} L={window}")
             ax.axhline(TARGET_PCT, color="0.3", linewidth=0.7)
-            ax.set_title(f"{label} RMS error (%), noise {noise * 1e6:g} um")
+            ax.set_title(f"{label} error (%), noise {noise * 1e6:g} um")
         ax = axes[row_i, 2]
         for method, ls in zip(METHODS, ("-", "--"), strict=True):
             pts = [(r["length_s"], r["seconds"]) for r in table if r["noise_m"] == noise

@@ -28,6 +28,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .estimate import FrequencyResponse, combine_responses, estimate_impedance
+from .fig08 import PANELS, panel_x
 from .logs import read_capture
 from .provenance import PARQUET_KEY
 from .scene import Scene
@@ -255,19 +256,6 @@ def open_loop_sysid(captures: Sequence[str | Path], **settings: Any) -> pd.DataF
     return pd.concat([runs, summary], ignore_index=True)
 
 
-#: Fig. 8 panel -> (the layer's ``quantity``, the MBK parameter that gives its value)
-PANELS: dict[str, tuple[str, str]] = {
-    "a": ("stiffness_N_per_m", "stiffness_N_per_m"),
-    "b": ("damping_Ns_per_m", "damping_Ns_per_m"),
-    "c": ("damping_Ns_per_m", "damping_Ns_per_m"),
-}
-
-
-def _panel_x(panel: str, scene: Scene) -> float:
-    # Panels a and b sweep the external delay (s), panel c the filter cut-off (Hz).
-    return scene.cutoff_rad_s / (2 * math.pi) if panel == "c" else scene.delay_s
-
-
 def sysid_layer(
     panel: str,
     conditions: Sequence[tuple[Scene, Sequence[str | Path]]],
@@ -292,15 +280,15 @@ def sysid_layer(
     """
     if panel not in PANELS:
         raise ValueError(f"panel must be one of {sorted(PANELS)}, got {panel!r}")
-    quantity, parameter = PANELS[panel]
+    quantity = PANELS[panel][0]  # stiffness_N_per_m or damping_Ns_per_m: an MBK parameter
     rows = []
     for scene, captures in conditions:
         if not captures:
             raise ValueError(f"{scene.name}: no captures for this Fig. 8 condition")
-        values = [identify_mbk(read_capture(p), **settings).params[parameter] for p in captures]
+        values = [identify_mbk(read_capture(p), **settings).params[quantity] for p in captures]
         rows.append(
             {
-                "panel": panel, "condition": scene.name, "x": _panel_x(panel, scene),
+                "panel": panel, "condition": scene.name, "x": panel_x(panel, scene),
                 "quantity": quantity, "value": float(np.mean(values)),
                 "sd": float(np.std(values, ddof=1)) if len(values) > 1 else math.nan,
                 "n": len(values), "layer": "sysid",

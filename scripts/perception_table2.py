@@ -21,7 +21,10 @@ def main(smk) -> None:
             "anova": {name: asdict(st.anova) for name, st in stats.items()},
         },
     )
-    caption = f"Table 2: statistics for perceived dynamics ({source['trials_source']} trials)"
+    caption = (
+        f"Table 2: statistics for perceived dynamics ({source['trials_source']} trials; "
+        f"{100 * smk.params.confidence_level:g} % confidence intervals)"
+    )
     write_table(table2(stats), smk.output.csv.removesuffix(".csv"), record, caption=caption)
     print(f"wrote {smk.output.csv} from {len(trials)} trials", file=sys.stderr)
 

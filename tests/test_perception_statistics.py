@@ -95,13 +95,20 @@ def test_anova_detects_the_delay_effect_on_damping():
 
 
 @settings(max_examples=30, deadline=None)
-@given(slope=st.floats(-10, 10), intercept=st.floats(-100, 100))
+@given(
+    slope=st.just(0.0) | st.floats(1e-3, 10) | st.floats(-10, -1e-3),
+    intercept=st.floats(-100, 100),
+)
 def test_linear_fit_is_exact_on_a_line(slope, intercept):
     x = np.repeat(np.arange(6.0), 3)
-    fit = fit_linear(x, slope * x + intercept, names=("a", "b"))
+    y = slope * x + intercept
+    fit = fit_linear(x, y, names=("a", "b"))
     np.testing.assert_allclose([fit["a"].estimate, fit["b"].estimate], [slope, intercept],
                                rtol=1e-9, atol=1e-9)
-    assert fit.r2 == pytest.approx(1.0, abs=1e-9) or abs(slope) < 1e-6
+    if slope == 0:
+        assert np.isnan(fit.r2)  # r^2 is undefined for a constant response
+    else:
+        assert fit.r2 == pytest.approx(1.0, abs=1e-9)
 
 
 @pytest.mark.parametrize(
@@ -128,6 +135,28 @@ def test_regression_recovers_the_chosen_slope_per_ms(name, slope_per_s, values):
     assert np.mean(covered) >= 0.85
     se = np.std(estimates) / np.sqrt(len(estimates))
     assert abs(np.mean(estimates) - want) < 4 * se + 1e-12
+
+
+def test_pooled_intervals_ignore_a_shared_participant_bias():
+    # The documented limitation of the paper-style pooled fit: with participants' own biases
+    # the intercept's interval under-covers; the slope's (a within-participant contrast) does
+    # not. Without bias both hold their nominal 95 %.
+    layer = theory(delay_damping=lambda td: 1.6 - 25.0 * td)
+
+    def coverage(bias):
+        hits = []
+        for seed in range(40):
+            means = participant_means(one_experiment(layer, "delay_damping", seed,
+                                                     participant_bias_sd_fraction=bias))
+            fit = fit_linear(means["x"] * 1e3, means["value"], names=("beta", "B_0"))
+            hits.append([fit["beta"].ci_low <= -0.025 <= fit["beta"].ci_high,
+                         fit["B_0"].ci_low <= 1.6 <= fit["B_0"].ci_high])
+        return np.mean(hits, axis=0)
+
+    slope, intercept = coverage(0.0)
+    assert slope >= 0.85 and intercept >= 0.85
+    slope, intercept = coverage(0.15)
+    assert slope >= 0.85 and intercept < 0.8
 
 
 def test_regression_uses_participant_means():

@@ -16,7 +16,13 @@ Decisions where the paper is unclear (section 6.3, Table 2):
   B_highf = 1.50 Ns/m is reached by 50 Hz. We default to log10 because on the linear scale the
   five cut-offs below 10 Hz crowd at the foot and the lower plateau is not determined.
 - Points of the regressions: one per participant and level (the mean of its trials), the same
-  aggregation as the ANOVA; the paper does not say.
+  aggregation as the ANOVA; the paper does not say, but its r^2 (0.02, 0.61, 0.57) rule out
+  fits to the six level means.
+- Intervals: ordinary least-squares intervals that treat those points as independent, as the
+  paper's appear to. A participant's bias shared across levels correlates its points, so the
+  intervals of intercepts and plateaus (K_0, B_0, B_lowf, B_highf) come out too narrow when
+  participants differ; slopes, contrasts within each participant, are hardly affected
+  (tests/test_perception_statistics.py measures both). A mixed model would be the remedy.
 - Fig. 8 perceived points: mean and standard deviation (ddof = 1) over participants of each
   participant's mean at that level.
 """

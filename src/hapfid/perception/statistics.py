@@ -164,6 +164,7 @@ def fit_linear(
     Returns
     -------
     Fit
+        ``r2`` is NaN when ``y`` is constant.
 
     """
     x, y = _points(x, y, 3)
@@ -174,14 +175,16 @@ def fit_linear(
         Parameter(n, float(res.params[i]), float(ci[i, 0]), float(ci[i, 1]), u)
         for n, u, i in zip(names, units, order, strict=True)
     )
-    return Fit("linear", params, float(res.rsquared), int(x.size), confidence)
+    r2 = float(res.rsquared) if np.ptp(y) > 0 else float("nan")  # undefined for constant y
+    return Fit("linear", params, r2, int(x.size), confidence)
 
 
 def sigmoid(
     x: np.ndarray, low: float, high: float, mid: float, slope: float
 ) -> np.ndarray:
     """Rising four-parameter logistic ``low + (high - low) / (1 + 10**((mid - x) * slope))``."""
-    return low + (high - low) / (1.0 + np.power(10.0, (mid - np.asarray(x, float)) * slope))
+    with np.errstate(over="ignore"):  # 10**large = inf gives the plateau ``low``, as it should
+        return low + (high - low) / (1.0 + np.power(10.0, (mid - np.asarray(x, float)) * slope))
 
 
 def fit_sigmoid(

@@ -24,10 +24,12 @@ tunable environment at extreme s ends at
   0-3 Ns/m); the paper does not state the range, we take the start extremes as its ends.
 
 Each participant does ``trials_per_level`` trials per level (half from each start extreme:
-the paper's two, one from each), all trials of an experiment in a random order. The perceived
-value is therefore centred on the characterized value, not on the tunable setting that would
-render an equal characterized value: the paper compares the two directly (its fitted B_lowf =
-0.11 Ns/m is the device damping b = 0.10 Ns/m, not b minus the tunable's own b).
+the paper's two, one from each), all trials of an experiment in a random order.
+
+Decision: a setting is centred on the characterized value itself, not on the tunable setting
+that would render an equal characterized value (which is lower by the device's own damping b,
+about 0.1 Ns/m). The paper plots the two on one axis and its fitted B_lowf = 0.11 Ns/m is the
+characterized low-cut-off damping b = 0.10 Ns/m, not b - b = 0.
 """
 
 from __future__ import annotations

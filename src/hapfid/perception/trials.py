@@ -260,8 +260,9 @@ def check_balanced(trials: pd.DataFrame, conditions: Iterable[str]) -> None:
     """
     conditions = list(conditions)
     name = trials["experiment"].iloc[0]
-    counts = pd.crosstab(trials["participant"], trials["condition"]).reindex(
-        columns=conditions, fill_value=0
+    counts = (
+        trials.groupby(["participant", "condition"]).size().unstack(fill_value=0)
+        .reindex(columns=conditions, fill_value=0)
     )
     expected = int(pd.Series(counts.to_numpy().ravel()).mode().max())
     problems = []

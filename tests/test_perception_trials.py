@@ -183,10 +183,18 @@ def test_bad_file_is_refused_naming_file_row_and_field(tmp_path, layer, raw, spo
         assert f"(line {row + 1})" in message
 
 
-def test_unsupported_suffix_and_empty_file_are_refused(tmp_path, layer):
+def test_unreadable_unsupported_and_empty_files_are_refused(tmp_path, layer):
     empty = tmp_path / "empty.csv"
     empty.write_text(",".join(TRIAL_FIELDS) + "\n")
     with pytest.raises(TrialDataError, match="empty.csv: no trials"):
         load_trials([empty], layer)
     with pytest.raises(TrialDataError, match="use .csv or .parquet"):
         load_trials([tmp_path / "trials.xlsx"], layer)
+    broken = tmp_path / "broken.parquet"
+    broken.write_bytes(b"not a parquet file")
+    with pytest.raises(TrialDataError, match="broken.parquet: cannot be read as parquet"):
+        load_trials([broken], layer)
+    blank = tmp_path / "blank.csv"
+    blank.write_text("")
+    with pytest.raises(TrialDataError, match="blank.csv: cannot be read as csv"):
+        load_trials([blank], layer)

@@ -92,13 +92,19 @@ def read_trial_file(path: str | Path) -> pd.DataFrame:
 
     """
     path = Path(path)
-    if path.suffix == ".csv":
-        # Read as text: the schema, not pandas' type guessing, decides what a field holds.
-        raw = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
-    elif path.suffix == ".parquet":
-        raw = pd.read_parquet(path)
-    else:
+    if path.suffix not in _SUFFIXES:
         raise TrialDataError(f"{path}: unsupported trial file type; use .csv or .parquet")
+    try:
+        if path.suffix == ".csv":
+            # Read as text: the schema, not pandas' type guessing, decides what a field holds.
+            raw = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
+        else:
+            raw = pd.read_parquet(path)
+    except (OSError, ValueError) as exc:  # pandas' and pyarrow's parse errors are ValueErrors
+        raise TrialDataError(
+            f"{path}: cannot be read as {path.suffix[1:]}: {exc}; save it as a {path.suffix[1:]} "
+            "file with a header row of the trial columns"
+        ) from exc
     raw.columns = [str(c).strip() for c in raw.columns]
     _check_columns(raw, path)
     schema = trial_schema()

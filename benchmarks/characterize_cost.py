@@ -8,7 +8,8 @@ and ``characterize_cost.{pdf,png}`` (parameter error against wall time), plus
 Knobs, each swept with the others at their defaults: grid size, grid spacing (log, linear),
 integration rule (trapezoid, log_trapezoid) and solver tolerance. Errors are against a
 converged reference on the same case (a 40 000-point log grid, tolerance 1e-10); times are
-the best of repeated solves with a compiled problem (compilation is reported separately).
+the best of repeated solves (grids up to 2000 points with a compiled DPP problem, whose
+compilation is reported separately; larger grids rebuilt from constants, linear in n).
 Cases: the Table 1 display over 0.1-1000 rad/s and the most delayed Fig. 8b condition over
 the chirp band 0.1-25 Hz, both with the linear weight.
 """
@@ -48,7 +49,7 @@ def cases() -> dict[str, tuple[hapfid.Scene, tuple[float, float]]]:
 
 
 class _Problems:
-    """One compiled problem per grid size (compile time recorded once)."""
+    """One problem per grid size (compiled once when DPP applies; its first solve is timed)."""
 
     def __init__(self) -> None:
         self.by_size: dict[int, MBKProblem] = {}
@@ -59,7 +60,7 @@ class _Problems:
         Z = hapfid.closed_loop_impedance(scene, w)
         if w.size not in self.by_size:
             start = time.perf_counter()
-            self.by_size[w.size] = MBKProblem(w.size)
+            self.by_size[w.size] = MBKProblem(w.size, dpp=w.size <= 2000)
             self.by_size[w.size].solve(Z, w, "linear", band, rule, tol=tol)
             self.compile_s[w.size] = time.perf_counter() - start
         problem = self.by_size[w.size]
@@ -94,7 +95,11 @@ def knob_rows() -> list[dict]:
 
 
 def dpp_rows(n_points: int = 2000) -> list[dict]:
-    """The 18 Fig. 8 conditions: one compiled problem for all against one built per scene."""
+    """The 18 Fig. 8 conditions: one compiled problem for all against rebuilding per scene.
+
+    Rebuilding is timed two ways: a new problem from constants per scene (what one writes
+    without DPP) and a new parametrized problem per scene (compiling DPP every time).
+    """
     conditions = []
     for panel in ("a", "b", "c"):
         path = next((ROOT / "config/scenes").glob(f"fig08{panel}_*.yaml"))
@@ -103,19 +108,25 @@ def dpp_rows(n_points: int = 2000) -> list[dict]:
     w = characterization_grid(band, n_points)
     data = [hapfid.closed_loop_impedance(s, w) for s in conditions]
 
-    def sweep(reuse: bool) -> list:
-        shared = MBKProblem(n_points) if reuse else None
-        return [(shared or MBKProblem(n_points)).solve(Z, w, "linear", band) for Z in data]
+    def timed(make_problem) -> tuple[float, list]:
+        start = time.perf_counter()
+        fits = [make_problem().solve(Z, w, "linear", band) for Z in data]
+        return time.perf_counter() - start, fits
 
     start = time.perf_counter()
-    rebuilt = sweep(reuse=False)
-    rebuild_s = time.perf_counter() - start
-    start = time.perf_counter()
-    reused = sweep(reuse=True)
-    reuse_s = time.perf_counter() - start
-    agree = max(abs(a.ade - b.ade) / b.ade for a, b in zip(reused, rebuilt, strict=True))
-    return [{"scenes": len(data), "n_points": n_points, "rebuild_seconds": rebuild_s,
-             "compiled_seconds": reuse_s, "speedup": rebuild_s / reuse_s,
+    reused = MBKProblem(n_points, dpp=True)  # compiled at its first solve, timed below
+    build_s = time.perf_counter() - start
+    compiled_s, compiled = timed(lambda: reused)
+    compiled_s += build_s
+    constants_s, constants = timed(lambda: MBKProblem(n_points, dpp=False))
+    per_scene_dpp_s, _ = timed(lambda: MBKProblem(n_points, dpp=True))
+    agree = max(abs(a.ade - b.ade) / b.ade for a, b in zip(compiled, constants, strict=True))
+    return [{"scenes": len(data), "n_points": n_points,
+             "compiled_once_seconds": compiled_s,
+             "rebuild_constants_seconds": constants_s,
+             "rebuild_dpp_seconds": per_scene_dpp_s,
+             "speedup_vs_constants": constants_s / compiled_s,
+             "speedup_vs_dpp_per_scene": per_scene_dpp_s / compiled_s,
              "max_rel_ade_difference": agree}]
 
 
@@ -153,8 +164,12 @@ def main() -> None:
         print(f"{r['case']:14s} {r['knob']:9s} n={r['n_points']:6d} {r['spacing']:6s} "
               f"{r['rule']:13s} tol={r['tol']:.0e}  {r['seconds'] * 1e3:8.2f} ms  "
               f"param err {r['max_rel_param_error']:.2e}")
-    print(f"DPP sweep of {dpp[0]['scenes']} scenes: rebuild {dpp[0]['rebuild_seconds']:.2f} s, "
-          f"compiled {dpp[0]['compiled_seconds']:.2f} s, speed-up {dpp[0]['speedup']:.1f}x")
+    d = dpp[0]
+    print(f"DPP sweep of {d['scenes']} scenes (n = {d['n_points']}): compiled once "
+          f"{d['compiled_once_seconds']:.2f} s; rebuilt from constants "
+          f"{d['rebuild_constants_seconds']:.2f} s ({d['speedup_vs_constants']:.2f}x); "
+          f"DPP compiled per scene {d['rebuild_dpp_seconds']:.2f} s "
+          f"({d['speedup_vs_dpp_per_scene']:.1f}x)")
     print(f"wrote {path}")
 
 

@@ -134,7 +134,7 @@ characterize:
   spacing: log
   rule: trapezoid
   model: continuous
-  tol: 1.0e-9
+  tol: 1.0e-10
 
 table1:
   scene: config/scenes/table1_spring_damper.yaml

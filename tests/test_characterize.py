@@ -13,7 +13,6 @@ from scipy.optimize import minimize
 
 import hapfid
 from hapfid.characterize import (
-    DEFAULT_TOL,
     CharacterizationError,
     MBKProblem,
     SolverFallbackWarning,
@@ -144,13 +143,16 @@ def test_ade_refuses_bad_input_with_a_reason(kwargs, match):
 def test_exact_mbk_returns_itself_with_zero_ade(M, B, K, weight):
     if M == B == K == 0:
         return
-    fit = fit_mbk(mbk_impedance(M, B, K, GRID), GRID, weight)
-    scale = max(M * 1000, B, K / 0.1)  # the largest term on the band, N s/m
-    for got, want, at in zip(fit.params, (M, B, K), (1000, 1, 1 / 0.1), strict=True):
-        if want:
+    Z = mbk_impedance(M, B, K, GRID)
+    fit = fit_mbk(Z, GRID, weight)
+    # The model returns the impedance to 1e-6 relative at every frequency ...
+    assert np.max(np.abs(fit.impedance(GRID) - Z) / np.abs(Z)) < 1e-6
+    # ... and each parameter to 1e-6 relative wherever its term is at least 1 % of |Z|
+    # somewhere on the band (a term below that is determined only to 1e-6 of |Z|).
+    terms = np.abs([M * GRID, np.full_like(GRID, B), K / GRID]) / np.abs(Z)
+    for got, want, share in zip(fit.params, (M, B, K), terms.max(axis=1), strict=True):
+        if share >= 1e-2:
             assert got == pytest.approx(want, rel=1e-6)
-        else:  # an absent term stays absent to 1e-6 of the impedance
-            assert got * at <= 1e-6 * scale
     assert fit.ade < 1e-7
     assert fit.status == "optimal" and fit.solver == "CLARABEL"
 
@@ -210,13 +212,13 @@ def test_hard_cases_are_stable_optimal_and_consistent(scene_kwargs, band):
     assert all(np.isfinite(fit.params)) and min(fit.params) >= 0
     assert fit.status == "optimal"
     assert fit.ade == pytest.approx(ade(fit.impedance(w), Z, w), rel=1e-9)
-    # Optimality: no coordinate step of 1e-4 (relative) lowers the ADE by more than the
-    # solver's relative gap tolerance allows.
+    # Optimality: no coordinate step of 1e-4 (relative) lowers the ADE by more than 1e-7
+    # relative (the solver's gap is 1e-10 on the scaled objective).
     for j in range(3):
         for sign in (-1, 1):
             p = np.asarray(fit.params)
             p[j] = max(p[j] * (1 + sign * 1e-4), 0.0) if p[j] else 1e-4 * max(p)
-            assert ade(mbk_impedance(*p, w), Z, w) >= fit.ade * (1 - 100 * DEFAULT_TOL)
+            assert ade(mbk_impedance(*p, w), Z, w) >= fit.ade * (1 - 1e-7)
 
 
 def test_near_zero_impedance_mbk_is_recovered_exactly():
@@ -249,14 +251,14 @@ def test_solver_failure_is_an_error_not_a_nan():
 
 
 def test_problem_is_dpp_and_compiled_once_for_a_sweep():
-    problem = MBKProblem(N)
+    problem = MBKProblem(N, dpp=True)
     assert problem.problem.is_dpp()
     first = problem.solve(sd_impedance(GRID), GRID)
     compiled = problem.problem._cache.param_prog
     sweep = [problem.solve(sd_impedance(GRID, delay_s=td), GRID) for td in (0.005, 0.01)]
     assert problem.problem._cache.param_prog is compiled
     fresh = MBKProblem(N).solve(sd_impedance(GRID, delay_s=0.01), GRID)
-    # Same problem data; the parameters agree to the accuracy a 1e-9 gap gives on a
+    # Same problem data; the parameters agree to the accuracy a 1e-10 gap gives on a
     # flat optimum (the ADE itself agrees to the gap).
     np.testing.assert_allclose(sweep[-1].params, fresh.params, rtol=1e-5)
     assert sweep[-1].ade == pytest.approx(fresh.ade, rel=1e-8)

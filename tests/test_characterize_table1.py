@@ -35,6 +35,13 @@ def test_log_row_is_close_but_moves_B_the_other_way(scene):
     assert log["B_Ns_per_m"] < table.loc["linear", "B_Ns_per_m"] < PAPER_TABLE1["log"][1]
 
 
+def test_per_decade_reading_matches_the_papers_log_row_to_one_percent(scene):
+    row = table1(scene, SETTINGS).set_index("weight").loc["per_decade"]
+    assert (row["paper_M_g"], row["paper_K_N_per_m"]) == (249.0, 1058.0)
+    for col in ("rel_diff_M", "rel_diff_B", "rel_diff_K"):
+        assert abs(row[col]) < 0.01, col
+
+
 def test_no_reading_of_the_log_weight_moves_B_and_K_up_together(scene):
     readings = weight_readings(scene, {**SETTINGS, "n_points": 1000})
     assert not readings["signs_match_paper"].any()

@@ -35,8 +35,9 @@ The convex program
 With quadrature weights ``q_i`` the objective is ``sum_i c_i |Z_MBK(jw_i) - Z_i| / rho_i``
 with ``c_i = q_i W_i rho_i / ((w2 - w1) |Z_i|)`` and any row scale ``rho_i > 0``: a weighted
 sum of Euclidean norms of 2-vectors affine in ``(M, B, K)`` -- a second-order cone program.
-The data enter only through cvxpy Parameters (DPP), so :class:`MBKProblem` is compiled once
-per grid size and re-solved for every scene of a sweep. The variables are scaled
+:class:`MBKProblem` can hold the data as cvxpy Parameters (DPP), compiled once per grid size
+and re-solved for every scene of a sweep, or rebuild from constants (the measured faster
+default; see its docstring). The variables are scaled
 (``M = S_M x_M`` etc., each ``S`` the ``q W``-weighted mean of ``|Z|/w``, ``|Z|`` and
 ``|Z| w`` respectively) so that all three are
 of order one although M in kg and K in N/m differ by up to 1e7.
@@ -48,7 +49,6 @@ import time
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from functools import cache
 from typing import Any, Literal
 
 import cvxpy as cp
@@ -81,7 +81,7 @@ Spacing = Literal["log", "linear"]
 #: Solvers tried in order: Clarabel (interior point, accurate), then SCS (first order).
 DEFAULT_SOLVERS: tuple[str, ...] = ("CLARABEL", "SCS")
 #: Solver tolerance (gap and feasibility); chosen from benchmarks/characterize_cost.py.
-DEFAULT_TOL: float = 1e-9
+DEFAULT_TOL: float = 1e-10
 _ACCEPTED = (cp.OPTIMAL,)
 _FREE = 1e6  # bound on a scaled variable (scaled optima are of order one)
 
@@ -332,37 +332,40 @@ class MBKFit:
 
 
 class MBKProblem:
-    """The fit of eq. 9-11 as a compiled, parametrized (DPP) cvxpy problem for ``n_points``.
+    """The fit of eq. 9-11 as a cvxpy problem for grids of ``n_points`` frequencies.
 
-    Build once, then :meth:`solve` any number of impedances on grids of that size: only the
-    Parameter values change, so cvxpy reuses its compiled problem data.
+    With ``dpp=True`` the problem is built once with cvxpy Parameters (DPP) and compiled at
+    its first solve; later solves only set Parameter values. With ``dpp=False`` (default) it
+    is rebuilt from constants at every solve. Measured (``benchmarks/characterize_cost.py``,
+    n = 2000, the 18 Fig. 8 conditions): compiling the DPP problem takes about 1.8 s and
+    0.6 GB (cvxpy's parameter map holds about ``6 n^2`` indices: 72 GB at n = 40 000),
+    while a solve costs about the same either way (~35-40 ms, mostly Clarabel), so a sweep
+    of 18 scenes took 2.45 s compiled once against 0.71 s rebuilt from constants. The
+    default is therefore ``dpp=False``; the DPP form is kept for solvers or problem sizes
+    where canonicalization dominates.
 
     Parameters
     ----------
     n_points : int
         Grid size the problem is built for.
+    dpp : bool, optional
+        Build once with Parameters (compiled at the first solve) instead of per solve.
 
     """
 
-    def __init__(self, n_points: int) -> None:
+    def __init__(self, n_points: int, dpp: bool = False) -> None:
         n = int(n_points)
         if n < 2:
             raise CharacterizationError(f"n_points = {n_points}: give at least 2 grid points")
         self.n_points = n
-        self._cost = cp.Parameter(n, nonneg=True, name="cost")
-        self._a_M = cp.Parameter(n, name="a_M")
-        self._a_B = cp.Parameter(n, name="a_B")
-        self._a_K = cp.Parameter(n, name="a_K")
-        self._y_re = cp.Parameter(n, name="y_re")
-        self._y_im = cp.Parameter(n, name="y_im")
-        # Upper bounds: 0 removes a term (restricted models), _FREE leaves it unconstrained.
-        self._upper = cp.Parameter(3, nonneg=True, name="upper")
-        self._x = cp.Variable(3, nonneg=True, name="scaled_MBK")
-        re = cp.multiply(self._a_B, self._x[1]) - self._y_re
-        im = cp.multiply(self._a_M, self._x[0]) - cp.multiply(self._a_K, self._x[2]) - self._y_im
-        t = cp.Variable(n, name="row_error")  # t_i >= |row i|: one second-order cone each
-        cones = cp.SOC(t, cp.vstack([re, im]), axis=0)
-        self.problem = cp.Problem(cp.Minimize(self._cost @ t), [cones, self._x <= self._upper])
+        self.dpp = bool(dpp)
+        self._params: dict[str, cp.Parameter] = {}
+        if self.dpp:
+            self._params = {
+                name: cp.Parameter(size, nonneg=name in ("cost", "upper"), name=name)
+                for name, size in _DATA_SIZES(n).items()
+            }
+            self.problem, self._x = _formulate(self._params)
 
     def solve(
         self,
@@ -403,13 +406,17 @@ class MBKProblem:
         # data of order one and the relative-error weight rho / |Z| -- huge at a near-zero
         # of Z -- sits in the objective's cost vector, not in the constraint matrix.
         rho = np.maximum(scale[0] * w + scale[2] / w, scale[1])
-        self._cost.value = p * rho / mag
-        self._a_M.value = w * scale[0] / rho
-        self._a_B.value = scale[1] / rho
-        self._a_K.value = scale[2] / (w * rho)
-        self._y_re.value = Z.real / rho
-        self._y_im.value = Z.imag / rho
-        self._upper.value = np.array([_FREE if t in terms else 0.0 for t in "MBK"])
+        upper = np.array([_FREE if t in terms else 0.0 for t in "MBK"])
+        data = {
+            "cost": p * rho / mag, "a_M": w * scale[0] / rho, "a_B": scale[1] / rho,
+            "a_K": scale[2] / (w * rho), "y_re": Z.real / rho, "y_im": Z.imag / rho,
+            "upper": upper,
+        }
+        if self.dpp:
+            for name, value in data.items():
+                self._params[name].value = value
+        else:
+            self.problem, self._x = _formulate(data)
         attempts: list[tuple[str, str]] = []
         start = time.perf_counter()
         for solver in solvers:
@@ -431,7 +438,7 @@ class MBKProblem:
                 SolverFallbackWarning,
                 stacklevel=3,
             )
-        x = np.clip(self._x.value, 0.0, self._upper.value)
+        x = np.clip(self._x.value, 0.0, upper)
         if np.any(x >= 0.999 * _FREE):
             raise CharacterizationError(
                 f"MBK fit hit the scaled variable bound {_FREE:g} (scaled M, B, K = {x}); "
@@ -459,17 +466,28 @@ class MBKProblem:
         return str(self.problem.status)
 
 
+def _DATA_SIZES(n: int) -> dict[str, int]:
+    return {"cost": n, "a_M": n, "a_B": n, "a_K": n, "y_re": n, "y_im": n, "upper": 3}
+
+
+def _formulate(data: Mapping[str, Any]) -> tuple[cp.Problem, cp.Variable]:
+    # The SOC program of the module docstring, from Parameters (DPP) or from arrays.
+    n = data["cost"].shape[0]
+    x = cp.Variable(3, nonneg=True, name="scaled_MBK")
+    re = cp.multiply(data["a_B"], x[1]) - data["y_re"]
+    im = cp.multiply(data["a_M"], x[0]) - cp.multiply(data["a_K"], x[2]) - data["y_im"]
+    t = cp.Variable(n, name="row_error")  # t_i >= |row i|: one second-order cone each
+    cones = cp.SOC(t, cp.vstack([re, im]), axis=0)
+    # Upper bounds: 0 removes a term (restricted models), _FREE leaves it unconstrained.
+    return cp.Problem(cp.Minimize(data["cost"] @ t), [cones, x <= data["upper"]]), x
+
+
 def _solver_options(solver: str, tol: float) -> dict[str, Any]:
     if solver == "CLARABEL":
         return {"tol_gap_abs": tol * 1e-3, "tol_gap_rel": tol, "tol_feas": tol, "max_iter": 200}
     if solver == "SCS":
         return {"eps_abs": tol, "eps_rel": tol, "max_iters": 200_000}
     return {}
-
-
-@cache
-def _shared_problem(n_points: int) -> MBKProblem:
-    return MBKProblem(n_points)
 
 
 def fit_mbk(
@@ -508,8 +526,8 @@ def fit_mbk(
     tol : float
         Solver tolerance (gap and feasibility).
     problem : MBKProblem, optional
-        A compiled problem to reuse; default a shared one per grid size, so sweeps over
-        scenes on one grid compile once.
+        A problem to reuse (e.g. ``MBKProblem(n, dpp=True)`` for a compiled sweep); default
+        one rebuilt from constants (the faster choice measured, see :class:`MBKProblem`).
 
     Returns
     -------
@@ -522,7 +540,7 @@ def fit_mbk(
 
     """
     w = _check_omega(omega)
-    prob = problem if problem is not None else _shared_problem(w.size)
+    prob = problem if problem is not None else MBKProblem(w.size)
     return prob.solve(Z, w, weight, band, rule, terms=terms, solvers=solvers, tol=tol)
 
 

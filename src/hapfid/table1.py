@@ -31,6 +31,7 @@ from .scene import Scene
 __all__ = [
     "PAPER_TABLE1",
     "READINGS",
+    "TABLE1_ROWS",
     "family_search",
     "match_linear_row",
     "sensitivity",
@@ -44,13 +45,20 @@ PAPER_TABLE1: dict[str, tuple[float, float, float]] = {
     "log": (0.249, 2.85, 1058.0),
 }
 
+#: Rows of our Table 1: (weight, paper row compared against). ``per_decade`` is the reading
+#: of the paper's log weight as a logarithmic integration measure (``W dw = d ln w``, e.g. a
+#: sum over log-spaced frequencies): the one under which the Table 1 scene matches both rows.
+TABLE1_ROWS: tuple[tuple[str, str], ...] = (
+    ("linear", "linear"), ("log", "log"), ("per_decade", "log"),
+)
+
 #: Readings of the paper's "logarithmic, W = log(w)" weight (all non-negative, so convex).
 READINGS: dict[str, Weight] = {
     "log: max(ln w, 0) [default]": "log",
     "log: |ln w|": lambda w: np.abs(np.log(w)),
     "log: ln(w / w1)": lambda w: np.log(w / w[0]),
     "log: log10(w) + 1": lambda w: np.log10(w) + 1.0,
-    "per-decade: 1 / w": lambda w: 1.0 / w,
+    "per-decade: 1 / w": "per_decade",
     "per-decade x log: max(ln w, 0) / w": lambda w: np.maximum(np.log(w), 0.0) / w,
 }
 
@@ -63,6 +71,9 @@ def _fit(scene: Scene, settings: Mapping[str, Any], weight: Weight) -> MBKFit:
 
 def table1(scene: Scene, settings: Mapping[str, Any]) -> pd.DataFrame:
     """Table 1 for ``scene``: the optimal M, B, K per weight, beside the paper's values.
+
+    Rows: the linear weight, the log weight ``max(ln w, 0)`` and the per-decade reading of
+    the log weight (:data:`TABLE1_ROWS`), the last two both against the paper's log row.
 
     Parameters
     ----------
@@ -80,7 +91,8 @@ def table1(scene: Scene, settings: Mapping[str, Any]) -> pd.DataFrame:
         differences.
     """
     rows = []
-    for weight, paper in PAPER_TABLE1.items():
+    for weight, paper_row in TABLE1_ROWS:
+        paper = PAPER_TABLE1[paper_row]
         fit = _fit(scene, settings, weight)
         rows.append({
             "weight": weight, "M_g": 1e3 * fit.M_kg, "B_Ns_per_m": fit.B_Ns_per_m,

@@ -406,7 +406,7 @@ properties:
         type: number
         exclusiveMinimum: 0
         description: Solver gap and feasibility tolerance.
-        default: 1.0e-9
+        default: 1.0e-10
   table1:
     type: object
     description: Table 1 (section 5.4) -- optimal M, B, K for the linear and log weights.

@@ -54,7 +54,7 @@ def fig08_panel(
     matplotlib.figure.Figure
     """
     apply_style()
-    fig, ax = plt.subplots(figsize=(3.6, 3.0), layout="constrained")
+    fig, ax = plt.subplots(figsize=(4.0, 3.6), layout="constrained")
     delay_axis = PANELS[panel][2] == "delay_s"
     scale = 1e3 if delay_axis else 1.0
     lines = []
@@ -74,8 +74,8 @@ def fig08_panel(
     ax.set_title(_TITLES[panel])
     ax.legend(loc="best")
     text = "\n".join(lines + ([note] if note else []))
-    ax.text(0.02, 0.02, text, transform=ax.transAxes, fontsize=6, va="bottom", ha="left",
-            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "0.8"})
+    # Below the x label, inside the constrained layout (texts count in the axes' tight box).
+    ax.text(0.0, -0.2, text, transform=ax.transAxes, fontsize=6, va="top", ha="left")
     return fig
 
 

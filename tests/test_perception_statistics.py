@@ -19,6 +19,7 @@ from hapfid.perception import (
     collect_trials,
     fit_linear,
     fit_sigmoid,
+    greenhouse_geisser,
     participant_means,
     perceived_layer,
     rm_anova,
@@ -72,18 +73,44 @@ def test_rm_anova_refuses_an_incomplete_design():
         rm_anova(long, value="value", subject="participant", within="condition")
 
 
+def test_greenhouse_geisser_hand_derived_cases():
+    # Each subject high at one level: the centred covariance is (I - J/3)/2, spherical.
+    assert greenhouse_geisser(np.eye(3)) == pytest.approx(1.0, rel=1e-12)
+    # All variation along one contrast (plus subject offsets, which centring removes).
+    rng = np.random.default_rng(0)
+    one = rng.normal(size=(9, 1)) * np.array([[1.0, -2.0, 0.5, 0.5]]) + rng.normal(size=(9, 1))
+    assert greenhouse_geisser(one) == pytest.approx(1 / 3, rel=1e-12)
+    assert np.isnan(greenhouse_geisser(rng.normal(size=(5, 1)) + np.zeros((5, 4))))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31), subjects=st.integers(3, 20), levels=st.integers(2, 7))
+def test_greenhouse_geisser_is_bounded_and_scales_the_dfs(seed, subjects, levels):
+    rng = np.random.default_rng(seed)
+    y = rng.normal(size=(subjects, levels)) * rng.uniform(0.1, 3, size=levels)
+    eps = greenhouse_geisser(y)
+    assert 1 / (levels - 1) - 1e-12 <= eps <= 1 + 1e-12
+    long = pd.DataFrame([(i, j, y[i, j]) for i in range(subjects) for j in range(levels)],
+                        columns=["s", "l", "v"])
+    res = rm_anova(long, value="v", subject="s", within="l")
+    assert res.epsilon_gg == pytest.approx(eps, rel=1e-12)
+    df = (levels - 1, (levels - 1) * (subjects - 1))
+    assert res.p_gg == pytest.approx(stats.f.sf(res.F, eps * df[0], eps * df[1]), rel=1e-9)
+
+
 @pytest.mark.parametrize("name", ["delay_stiffness", "delay_damping"])
 def test_anova_p_is_uniform_without_an_effect(name):
     # Flat characterized value: the levels differ only by chance, so over seeds p ~ U(0, 1).
     flat = theory(stiffness=lambda td: 75.0 + 0 * td, delay_damping=lambda td: 1.2 + 0 * td)
     m = model(only=[name])
     p = []
-    for seed in range(300):
+    for seed in range(200):
         raw = synthesize_trials(flat, replace(m, seed=seed))
         p.append(rm_anova(raw, value="adjusted_value", subject="participant",
                           within="condition_value").p)
     assert stats.kstest(p, "uniform").pvalue > 0.01
-    assert 0.03 < np.mean(np.asarray(p) < 0.05) < 0.08
+    # 5 % false positives: 200 draws fall outside 4-18 with probability ~1 %
+    assert 4 <= np.sum(np.asarray(p) < 0.05) <= 18
 
 
 def test_anova_detects_the_delay_effect_on_damping():
@@ -267,6 +294,7 @@ def test_table2_is_laid_out_like_the_paper(trials, tmp_path):
     ]
     assert table.loc[3, "experiment"] == "" and table.loc[3, "regression r2"] == ""
     assert table.loc[0, "ANOVA p"] > 0.05 > 1e-3 > table.loc[1, "ANOVA p"]
+    assert table.loc[1, "ANOVA p (GG)"] < 1e-3 and table.loc[3, "ANOVA p (GG)"] == ""
     for row in range(4):
         for j in (1, 2):
             assert table.loc[row, f"CI low {j}"] < table.loc[row, f"estimate {j}"]

@@ -23,6 +23,7 @@ from .statistics import (
     StatisticsError,
     fit_linear,
     fit_sigmoid,
+    greenhouse_geisser,
     rm_anova,
     sigmoid,
 )
@@ -64,6 +65,7 @@ __all__ = [
     "find_trial_files",
     "fit_linear",
     "fit_sigmoid",
+    "greenhouse_geisser",
     "load_trials",
     "participant_means",
     "perceived_layer",

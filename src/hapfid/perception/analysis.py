@@ -53,8 +53,9 @@ SIGMOID_X = {
     "hz": (np.asarray, "Hz", "per Hz"),
 }
 _TABLE_COLUMNS = (
-    "experiment", "ANOVA p", "regression model", "parameter 1", "estimate 1", "CI low 1",
-    "CI high 1", "parameter 2", "estimate 2", "CI low 2", "CI high 2", "regression r2",
+    "experiment", "ANOVA p", "ANOVA p (GG)", "regression model", "parameter 1", "estimate 1",
+    "CI low 1", "CI high 1", "parameter 2", "estimate 2", "CI low 2", "CI high 2",
+    "regression r2",
 )
 
 
@@ -160,8 +161,9 @@ def table2(statistics: Mapping[str, ExperimentStatistics]) -> pd.DataFrame:
     Returns
     -------
     DataFrame
-        Columns: experiment, ANOVA p, regression model, then (parameter, estimate, CI low,
-        CI high) twice, and regression r2. Parameter names carry their units.
+        Columns: experiment, ANOVA p, ANOVA p (GG) (Greenhouse-Geisser corrected; not in the
+        paper), regression model, then (parameter, estimate, CI low, CI high) twice, and
+        regression r2. Parameter names carry their units.
 
     """
     rows = []
@@ -172,6 +174,7 @@ def table2(statistics: Mapping[str, ExperimentStatistics]) -> pd.DataFrame:
             row: dict[str, object] = {
                 "experiment": EXPERIMENTS[name].title if first else "",
                 "ANOVA p": st.anova.p if first else "",
+                "ANOVA p (GG)": st.anova.p_gg if first else "",
                 "regression model": st.formula if first else "",
             }
             for j, p in enumerate(params[k : k + 2], start=1):

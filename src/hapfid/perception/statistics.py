@@ -33,6 +33,7 @@ __all__ = [
     "StatisticsError",
     "fit_linear",
     "fit_sigmoid",
+    "greenhouse_geisser",
     "rm_anova",
     "sigmoid",
 ]
@@ -54,6 +55,10 @@ class AnovaResult:
         Numerator (levels - 1) and denominator ((levels - 1)(subjects - 1)) degrees of freedom.
     n_subjects, n_levels : int
         Subjects and levels in the (balanced) design.
+    epsilon_gg, p_gg : float
+        Greenhouse-Geisser sphericity estimate (1 / (levels - 1) <= epsilon <= 1) and the p
+        value with both degrees of freedom scaled by it. AnovaRM has no sphericity
+        correction; Table 2 prints ``p`` like the paper, ``p_gg`` is the check on it.
 
     """
 
@@ -63,6 +68,8 @@ class AnovaResult:
     df_den: float
     n_subjects: int
     n_levels: int
+    epsilon_gg: float
+    p_gg: float
 
 
 @dataclass(frozen=True)
@@ -100,7 +107,8 @@ def rm_anova(
     """Repeated-measures ANOVA of ``value`` over the levels of ``within``.
 
     Repeated trials in a subject x level cell are averaged first (statsmodels' ``AnovaRM``
-    with ``aggregate_func="mean"``). No sphericity correction is applied (AnovaRM has none).
+    with ``aggregate_func="mean"``). AnovaRM applies no sphericity correction; the result
+    adds the Greenhouse-Geisser one (:func:`greenhouse_geisser`).
 
     Parameters
     ----------
@@ -136,10 +144,29 @@ def rm_anova(
     frame = data[[subject, within, value]].astype({within: str})
     table = AnovaRM(frame, value, subject, within=[within], aggregate_func="mean").fit()
     row = table.anova_table.iloc[0]
+    F, df_num, df_den = float(row["F Value"]), float(row["Num DF"]), float(row["Den DF"])
+    cells = frame.groupby([subject, within])[value].mean().unstack().to_numpy()
+    eps = greenhouse_geisser(cells)
     return AnovaResult(
-        F=float(row["F Value"]), p=float(row["Pr > F"]), df_num=float(row["Num DF"]),
-        df_den=float(row["Den DF"]), n_subjects=n_subjects, n_levels=n_levels,
+        F=F, p=float(row["Pr > F"]), df_num=df_num, df_den=df_den, n_subjects=n_subjects,
+        n_levels=n_levels, epsilon_gg=eps, p_gg=float(stats.f.sf(F, eps * df_num, eps * df_den)),
     )
+
+
+def greenhouse_geisser(cells: np.ndarray) -> float:
+    """Greenhouse-Geisser epsilon of a subjects x levels table of cell means.
+
+    ``epsilon = (sum l)^2 / ((k - 1) sum l^2)`` with ``l`` the eigenvalues of the
+    double-centred covariance of the k levels: 1 when the covariance is spherical, 1 / (k - 1)
+    when all variation lies along one contrast. NaN when the levels do not vary within
+    subjects at all.
+    """
+    cells = np.asarray(cells, float)
+    k = cells.shape[1]
+    centre = np.eye(k) - 1.0 / k
+    S = centre @ np.cov(cells, rowvar=False) @ centre
+    trace, trace_sq = np.trace(S), np.trace(S @ S)
+    return float(trace**2 / ((k - 1) * trace_sq)) if trace_sq > 0 else float("nan")
 
 
 def fit_linear(

@@ -6,7 +6,7 @@ import warnings
 
 import numpy as np
 import pytest
-from conftest import make_scene
+from conftest import ROOT, make_scene
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize
@@ -18,6 +18,7 @@ from hapfid.characterize import (
     SolverFallbackWarning,
     ade,
     characterization_grid,
+    characterize_scene,
     fit_mbk,
     mbk_impedance,
     quadrature_weights,
@@ -181,8 +182,8 @@ def test_fit_is_optimal_against_a_general_purpose_minimizer():
 
 
 def test_restricted_models_are_worse_and_have_their_term_removed():
-    Z = hapfid.closed_loop_impedance(hapfid.load_scene("config/scenes/table1_spring_damper.yaml"),
-                                     GRID)
+    scene = hapfid.load_scene(ROOT / "config/scenes/table1_spring_damper.yaml")
+    Z = hapfid.closed_loop_impedance(scene, GRID)
     full, bk, mb = (fit_mbk(Z, GRID, terms=t) for t in ("MBK", "BK", "MB"))
     assert bk.M_kg == 0 and mb.K_N_per_m == 0
     assert full.ade < bk.ade and full.ade < mb.ade
@@ -242,7 +243,17 @@ def test_fallback_solver_is_used_and_named():
     Z = sd_impedance(GRID)
     with pytest.warns(SolverFallbackWarning, match="NOT_A_SOLVER"):
         fit = fit_mbk(Z, GRID, solvers=("NOT_A_SOLVER", "CLARABEL"))
-    assert fit.solver == "CLARABEL" and fit.attempts[0][0] == "NOT_A_SOLVER"
+    assert fit.solver == "CLARABEL" and fit.attempts[0][0].startswith("NOT_A_SOLVER@")
+
+
+def test_a_stalled_tolerance_is_retried_looser_and_recorded():
+    # Measured: Clarabel stalls at 1e-10 on this Fig. 8 condition over 0.1-10 Hz (log weight).
+    scene = hapfid.load_scene(ROOT / "config/scenes/fig08a_delay_stiffness.yaml")
+    band = (2 * np.pi * 0.1, 2 * np.pi * 10.0)
+    with pytest.warns(SolverFallbackWarning, match="1e-08"):
+        fit = characterize_scene(scene.variant("fig08a_delay_stiffness-td03ms"), band, 2000,
+                                 "log", tol=1e-10)
+    assert fit.tol == pytest.approx(1e-8) and fit.attempts[0][1] == "optimal_inaccurate"
 
 
 def test_solver_failure_is_an_error_not_a_nan():

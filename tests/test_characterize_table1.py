@@ -8,7 +8,7 @@ from conftest import ROOT
 
 import hapfid
 from hapfid.plots.fig06 import fig06_figure, fig06_models
-from hapfid.table1 import PAPER_TABLE1, match_linear_row, table1, weight_readings
+from hapfid.table1 import PAPER_TABLE1, match_linear_row, sensitivity, table1, weight_readings
 
 SETTINGS = {"band_rad_s": (0.1, 1000.0), "n_points": 2000}
 BANDS = {"low": (0.1, 7.0), "medium": (7.0, 210.0), "high": (210.0, 1000.0),
@@ -75,3 +75,13 @@ def test_fig06_models_support_the_papers_reading_of_the_bands(scene):
     assert ade.loc["BK refit", col["low"]] > 0.5
     fig = fig06_figure(scene, fits, table, {"n_points": 500})
     assert len(fig.axes) == 7
+
+
+def test_sensitivity_elasticities_are_near_one_on_the_diagonal(scene):
+    table = sensitivity(scene, {**SETTINGS, "n_points": 300}).set_index(["weight", "parameter"])
+    linear = table.loc["linear"]
+    assert linear.loc["device.mass_kg", "M"] == pytest.approx(1.0, abs=0.05)
+    assert linear.loc["environment.stiffness_N_per_m", "K"] == pytest.approx(1.0, abs=0.05)
+    # Damping falls with the loop delay (K tau): the sample period and t_d both lower B.
+    assert linear.loc["render.sample_period_s", "B"] < 0
+    assert linear.loc["effects.delay.delay_s (+1 ms)", "B"] < 0

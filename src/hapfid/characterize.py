@@ -84,6 +84,7 @@ DEFAULT_SOLVERS: tuple[str, ...] = ("CLARABEL", "SCS")
 DEFAULT_TOL: float = 1e-10
 _ACCEPTED = (cp.OPTIMAL,)
 _FREE = 1e6  # bound on a scaled variable (scaled optima are of order one)
+_RETRY_FACTOR = 100.0  # a solver that stalls at tol is retried once at this multiple
 
 
 class CharacterizationError(ValueError):
@@ -292,8 +293,10 @@ class MBKFit:
         The settings of the fit, for provenance.
     terms : str
         The model's terms (``"MBK"``; ``"BK"`` or ``"MB"`` for the restricted models).
-    attempts : tuple of (solver, status)
-        Every solver tried, in order.
+    tol : float
+        The solver tolerance the fit was obtained at (the requested one, or the retry).
+    attempts : tuple of (solver@tolerance, status)
+        Every attempt, in order.
 
     """
 
@@ -309,6 +312,7 @@ class MBKFit:
     rule: str
     n_points: int
     terms: str = "MBK"
+    tol: float = DEFAULT_TOL
     attempts: tuple[tuple[str, str], ...] = field(default=())
 
     @property
@@ -327,7 +331,7 @@ class MBKFit:
             "ade": self.ade, "solver": self.solver, "status": self.status,
             "solve_time_s": self.solve_time_s, "weight": self.weight,
             "band_rad_s": list(self.band), "rule": self.rule, "n_points": self.n_points,
-            "terms": self.terms,
+            "terms": self.terms, "tol": self.tol,
         }
 
 
@@ -419,10 +423,14 @@ class MBKProblem:
             self.problem, self._x = _formulate(data)
         attempts: list[tuple[str, str]] = []
         start = time.perf_counter()
-        for solver in solvers:
-            status = self._try(solver, tol)
-            attempts.append((solver, status))
+        # Each solver at tol, then at _RETRY_FACTOR * tol (an interior-point method can stall
+        # just short of a very tight gap: measured on one Fig. 8 case at 1e-10).
+        ladder = [(solver, t) for solver in solvers for t in (tol, _RETRY_FACTOR * tol)]
+        for solver, t in ladder:
+            status = self._try(solver, t)
+            attempts.append((f"{solver}@{t:.0e}", status))
             if status in _ACCEPTED:
+                used_solver, used_tol = solver, t
                 break
         else:
             raise CharacterizationError(
@@ -433,8 +441,8 @@ class MBKProblem:
         elapsed = time.perf_counter() - start
         if len(attempts) > 1:
             warnings.warn(
-                f"MBK fit: {attempts[0][0]} ended '{attempts[0][1]}'; result from fallback "
-                f"solver {attempts[-1][0]}",
+                f"MBK fit: {attempts[0][0]} ended '{attempts[0][1]}'; result from "
+                f"{attempts[-1][0]} (solver@tolerance)",
                 SolverFallbackWarning,
                 stacklevel=3,
             )
@@ -447,7 +455,7 @@ class MBKProblem:
         M, B, K = (x * scale).tolist()
         achieved = ade(mbk_impedance(M, B, K, w), Z, w, weight, (w1, w2), rule)
         return MBKFit(
-            M_kg=M, B_Ns_per_m=B, K_N_per_m=K, ade=achieved, solver=attempts[-1][0],
+            M_kg=M, B_Ns_per_m=B, K_N_per_m=K, ade=achieved, solver=used_solver, tol=used_tol,
             status=attempts[-1][1], solve_time_s=elapsed, weight=_weight_name(weight),
             band=(float(w1), float(w2)), rule=rule, n_points=self.n_points, terms=terms,
             attempts=tuple(attempts),
@@ -522,7 +530,8 @@ def fit_mbk(
         model of that form (the missing terms are zero).
     solvers : sequence of str
         cvxpy solvers tried in order until one reports ``optimal`` (default Clarabel, then
-        SCS; a fallback raises :class:`SolverFallbackWarning`).
+        SCS), each at ``tol`` and then at 100 ``tol``; any result but the first attempt's
+        warns :class:`SolverFallbackWarning` and is recorded in ``MBKFit.attempts``.
     tol : float
         Solver tolerance (gap and feasibility).
     problem : MBKProblem, optional

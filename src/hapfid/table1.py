@@ -221,8 +221,9 @@ def sensitivity(
     """Elasticities ``d ln(fit) / d ln(parameter)`` of the optimal M, B, K (central differences).
 
     An elasticity of 1 means a 1 % change of the parameter moves the fitted value by 1 %.
-    The external delay is varied in absolute terms (it may be zero): its row gives
-    ``d ln(fit) / d t_d`` per millisecond.
+    The sample period is varied with the external delay held at its number of samples. The
+    external delay itself is varied by one sample (it may be zero): its row gives the
+    relative change of the fit per +1 ms.
 
     Parameters
     ----------
@@ -244,9 +245,10 @@ def sensitivity(
         base = np.asarray(_fit(scene, settings, weight).params)
         for field, get in fields.items():
             value = get(scene)
-            step = value * rel_step
-            up = _fit(scene.with_values({field: value + step}), settings, weight).params
-            down = _fit(scene.with_values({field: value - step}), settings, weight).params
+            up, down = (
+                _fit(_scaled(scene, field, value, 1 + sign * rel_step), settings, weight).params
+                for sign in (1, -1)
+            )
             elasticity = (np.asarray(up) - np.asarray(down)) / (2 * rel_step * base)
             rows.append({"weight": weight, "parameter": field, "value": value,
                          **dict(zip(("M", "B", "K"), elasticity, strict=True))})
@@ -258,6 +260,14 @@ def sensitivity(
         rows.append({"weight": weight, "parameter": "effects.delay.delay_s (+1 ms)",
                      "value": td, **dict(zip(("M", "B", "K"), per_ms, strict=True))})
     return pd.DataFrame(rows)
+
+
+def _scaled(scene: Scene, field: str, value: float, factor: float) -> Scene:
+    updates = {field: value * factor}
+    if field == "render.sample_period_s" and scene.delay_s:
+        # A sampled delay is a whole number of samples: keep k = t_d / T as T changes.
+        updates["effects.delay.delay_s"] = scene.delay_s * factor
+    return scene.with_values(updates)
 
 
 def weight_readings(

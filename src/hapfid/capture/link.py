@@ -48,7 +48,12 @@ DEFAULT_VID, DEFAULT_PID = 0x1209, 0x0001
 
 
 class LinkError(RuntimeError):
-    """The device link failed; the message says how and what was kept."""
+    """The device link failed; the message says how and what was kept.
+
+    Raised by :func:`record_run`, it carries ``recording`` (the kept ``.partial`` run).
+    """
+
+    recording: Recording | None = None
 
 
 class DeviceSilentError(LinkError, TimeoutError):
@@ -202,7 +207,10 @@ def record_run(
     except LinkError as exc:
         _note(writer, parser.stats, complete=False)
         partial = writer.close(finalize=False)
-        raise type(exc)(f"{exc}; {parser.stats.frames} frames kept in {partial}") from exc
+        err = type(exc)(f"{exc}; {writer.rows_written} frames kept in {partial}")
+        err.recording = Recording(partial, parser.stats, writer.rows_written,
+                                  time.monotonic() - start, complete=False)
+        raise err from exc
     _note(writer, parser.stats, complete=True)
     final = writer.close()
     elapsed = time.monotonic() - start

@@ -135,6 +135,7 @@ class FrameParser:
     stats: LinkStats = field(default_factory=LinkStats)
     _buf: bytearray = field(default_factory=bytearray)
     _skipping: bool = False
+    _resync_pending: bool = False
     _last_seq: int | None = None
     _last_ts: int = 0
     _last_seq_full: int = 0
@@ -157,19 +158,16 @@ class FrameParser:
         resync_before: list[bool] = []
         pos = 0
         n = len(buf)
-        skipped_here = False
         while True:
             cand = buf.find(SYNC, pos)
             if cand < 0:
                 # Keep a trailing 0xA5 (maybe half a sync word); the rest is garbage.
                 keep = n - 1 if n > pos and buf[n - 1] == SYNC[0] else n
                 self._skip(keep - pos)
-                skipped_here |= keep > pos
                 pos = keep
                 break
             if cand > pos:
                 self._skip(cand - pos)
-                skipped_here = True
             if cand + 4 > n:
                 pos = cand
                 break
@@ -179,7 +177,6 @@ class FrameParser:
             )
             if not valid_header:
                 self._skip(1)
-                skipped_here = True
                 pos = cand + 1
                 continue
             end = cand + 4 + length + 2
@@ -190,16 +187,15 @@ class FrameParser:
             if crc16(body) != int.from_bytes(buf[end - 2 : end], "little"):
                 self.stats.crc_errors += 1
                 self._skip(1)
-                skipped_here = True
                 pos = cand + 1
                 continue
             self._skipping = False
             if kind == FRAME_SAMPLE:
                 starts.append(cand)
-                resync_before.append(skipped_here)
+                resync_before.append(self._resync_pending)
+                self._resync_pending = False
             else:
                 self._info(bytes(body[2:]))
-            skipped_here = False
             pos = end
         raw = b"".join(buf[s : s + SAMPLE_FRAME_BYTES] for s in starts)
         frames = np.frombuffer(raw, dtype=SAMPLE_DTYPE)
@@ -212,6 +208,7 @@ class FrameParser:
         if not self._skipping:
             self.stats.resyncs += 1
             self._skipping = True
+        self._resync_pending = True
         self.stats.bytes_skipped += count
 
     def _info(self, payload: bytes) -> None:

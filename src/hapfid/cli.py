@@ -1,0 +1,158 @@
+"""The ``hapfid`` command. Subcommands register themselves with :func:`subcommand`.
+
+Adding one (e.g. ``audit``) is a function that fills its parser and returns the function
+that runs it::
+
+    @subcommand("audit", "check an output's provenance chain")
+    def _audit(parser):
+        parser.add_argument("path")
+        return lambda args: print(audit(args.path)) or 0
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+__all__ = ["SUBCOMMANDS", "build_parser", "main", "subcommand"]
+
+Runner = Callable[[argparse.Namespace], int]
+Configure = Callable[[argparse.ArgumentParser], Runner]
+#: name -> (help, configure)
+SUBCOMMANDS: dict[str, tuple[str, Configure]] = {}
+
+
+def subcommand(name: str, help: str) -> Callable[[Configure], Configure]:  # noqa: A002
+    """Register a subcommand: ``configure(parser)`` adds its arguments, returns its runner."""
+
+    def deco(configure: Configure) -> Configure:
+        SUBCOMMANDS[name] = (help, configure)
+        return configure
+
+    return deco
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every registered subcommand."""
+    from . import __version__
+
+    parser = argparse.ArgumentParser(prog="hapfid", description=__doc__.splitlines()[0])
+    parser.add_argument("--version", action="version", version=f"hapfid {__version__}")
+    subs = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, (text, configure) in SUBCOMMANDS.items():
+        sub = subs.add_parser(name, help=text, description=text)
+        sub.set_defaults(_runner=configure(sub))
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``hapfid`` console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    return int(args._runner(args) or 0)
+
+
+def _hex(text: str) -> int:
+    return int(text, 16)
+
+
+@subcommand("capture", "record one run of a scene from a device, the emulator or the simulator")
+def _capture(parser: argparse.ArgumentParser) -> Runner:
+    parser.add_argument("--scene", required=True, help="scene file (config/scenes/*.yaml)")
+    parser.add_argument("--variant", help="variant name '{scene}-{id}' or id (default: the scene)")
+    src = parser.add_mutually_exclusive_group()
+    src.add_argument("--port", help="serial port or pyserial URL (default: find by --vid/--pid)")
+    src.add_argument("--simulate", action="store_true", help="no device: simulate the run")
+    src.add_argument("--emulate", action="store_true",
+                     help="stream from the device emulator over a pty (tests the link)")
+    parser.add_argument("--vid", type=_hex, default=None, help="USB vendor id, hex")
+    parser.add_argument("--pid", type=_hex, default=None, help="USB product id, hex")
+    parser.add_argument("--baudrate", type=int, default=None, help="default 921600")
+    parser.add_argument("--duration", type=float, help="run length in s (default: the scene's)")
+    parser.add_argument("--run", help="run name (default: the next free dev<N> / clisim<N>)")
+    parser.add_argument("--out-dir", default=None, help="default data/captures/{scene}")
+    parser.add_argument("--silent-timeout", type=float, default=1.0,
+                        help="seconds without a byte before the device counts as silent")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return _run_capture
+
+
+def _next_free(folder: Path, prefix: str) -> str:
+    k = 0
+    while (folder / f"{prefix}{k}.parquet").exists() or (
+        folder / f"{prefix}{k}.parquet.partial"
+    ).exists():
+        k += 1
+    return f"{prefix}{k}"
+
+
+def _run_capture(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from .capture import CAPTURE_DIR, link, simulate_run
+    from .capture.emulator import DeviceEmulator
+    from .scene import SceneError, load_scene
+
+    try:
+        base = load_scene(args.scene)
+        names = [v.name for _, v in base.variants()]
+        name = args.variant or base.name
+        name = name if name in names else f"{base.name}-{name}"
+        if name not in names:
+            raise SceneError(f"{args.scene}: give --variant, one of {', '.join(names)}")
+        scene = base.variant(name)
+    except SceneError as exc:
+        print(f"hapfid capture: {exc}", file=sys.stderr)
+        return 2
+    folder = Path(args.out_dir or Path(CAPTURE_DIR, scene.name))
+    run = args.run or _next_free(folder, "clisim" if args.simulate else "dev")
+    path = folder / f"{run}.parquet"
+    if args.simulate:
+        capture = simulate_run(args.scene, scene.name, 0, path, duration_s=args.duration)
+        print(f"no device attached: simulated {len(capture)} samples of {scene.name} "
+              f"into {path} (source: simulator)", file=sys.stderr)
+        return 0
+    n = round((args.duration or scene.excitation["duration_s"]) / scene.sample_period_s)
+    baud = args.baudrate or link.DEFAULT_BAUDRATE
+    emulator = DeviceEmulator(scene, args.duration) if args.emulate else None
+    try:
+        with _port_path(args, emulator) as url:
+            port, low_latency = link.open_port(url, baud)
+            record = link.capture_record(scene, port=url, low_latency=low_latency,
+                                         baudrate=baud, run=run, emulator=bool(emulator))
+            if emulator:
+                emulator.start()
+            with tqdm(total=n, unit="frame", disable=args.no_progress, file=sys.stderr) as bar:
+                try:
+                    result = link.record_run(port, path, record, n,
+                                             silent_timeout_s=args.silent_timeout,
+                                             progress=bar.update)
+                finally:
+                    port.close()
+    except link.LinkError as exc:
+        print(f"hapfid capture: {exc}", file=sys.stderr)
+        return 1
+    print(result.summary(), file=sys.stderr)
+    return 0
+
+
+def _port_path(args: argparse.Namespace, emulator):  # noqa: ANN202 - a context manager
+    from contextlib import nullcontext
+
+    from .capture import link
+
+    if emulator is not None:
+        return emulator.open_pty()
+    if args.port:
+        return nullcontext(args.port)
+    return nullcontext(
+        link.find_port(args.vid or link.DEFAULT_VID, args.pid or link.DEFAULT_PID)
+    )
+
+
+# Subcommands defined in their own modules register on import.
+from . import _cli_release  # noqa: E402, F401
+
+if __name__ == "__main__":
+    sys.exit(main())

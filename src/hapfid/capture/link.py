@@ -182,6 +182,9 @@ def record_run(
     try:
         while covered < n_samples:
             try:
+                # Whatever has arrived (at least one byte, or the read timeout): lowest
+                # latency, and a backlog comes back as one big chunk, which the parser
+                # handles fastest, so it catches up exactly when it falls behind.
                 chunk = port.read(min(chunk_bytes, max(1, port.in_waiting)))
             except (serial.SerialException, OSError) as exc:
                 raise DeviceGoneError(f"{port.port}: device gone ({exc})") from exc

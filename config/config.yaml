@@ -160,10 +160,14 @@ fig08:
     c: config/scenes/fig08c_cutoff_damping.yaml
   # Layers drawn on the Fig. 8 axes (stages append theirs: sysid, perceived).
   layers: [theory, sysid, perceived]
-  # Theory layer: optimal MBK over the paper's chirp band (section 6.2), linear weight.
+  # Theory layer: optimal MBK over the paper's chirp band (section 6.2), weighted per decade
+  # (W = 1/w: the reading of the paper's log weight that reproduces Table 1's log row).
+  # A linear weight over this band puts 80 % of the weight above 5 Hz, beyond the stiffness
+  # bandwidth sqrt(K/m) (2.6-4.5 Hz): characterized stiffness then rises 6.7 % over 0-15 ms,
+  # against 0.16 % per decade (see the fig08_band_sensitivity outputs).
   characterize:
     band_hz: [0.1, 25.0]
-    weight: linear
+    weight: per_decade
   # How the claims (damping slope vs -K, stiffness change) depend on band and weight.
   sensitivity:
     upper_hz: [1.0, 2.0, 5.0, 10.0, 25.0, 50.0]

@@ -93,8 +93,10 @@ def test_second_run_does_no_work(workdir):
 def test_figures_are_byte_reproducible(workdir):
     target = results(workdir) / "fig05a_spring_damper_cutoff.png"
     before = {p: file_sha256(p) for p in (target, target.with_suffix(".pdf"))}
+    # the release is finished: rebuilding on purpose needs force_release
     run = subprocess.run([*SNAKEMAKE, str(target.relative_to(workdir)), "--cores", "1",
-                          "--forcerun", "theory_figure"], cwd=workdir,
+                          "--config", "force_release=True", "--forcerun", "theory_figure"],
+                         cwd=workdir,
                          capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     assert {p: file_sha256(p) for p in before} == before

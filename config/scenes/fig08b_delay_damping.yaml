@@ -4,7 +4,8 @@ description: >
   B = 1.5 N s/m, velocity filter at 150 Hz, external delays t_d = 0, 7, 14, 21, 28 and 35 ms
   (all inside the stability boundary K (T/2 + t_d) < b + B). Device: the identified Phantom
   (m = 94 g, b = 0.10 N s/m), T = 1 ms. Excitation: the paper's chirp 0.1-25 Hz; 1 N peak and
-  40 s (our choice, about 40 mm at low frequency).
+  40 s (our choice, about 40 mm at low frequency). Encoder noise of 0.5 um (our choice, as for the open-loop
+  scene) makes repeated runs differ.
 device: {mass_kg: 0.094, damping_Ns_per_m: 0.10}
 environment: {type: spring_damper, stiffness_N_per_m: 25.0, damping_Ns_per_m: 1.5}
 render: {sample_period_s: 0.001}
@@ -12,6 +13,7 @@ effects:
   sampling: {}
   velocity_filter: {cutoff_hz: 150.0}
   delay: {delay_s: 0.0}
+  noise: {std_m: 5.0e-7}
 excitation: {type: chirp, amplitude_N: 1.0, duration_s: 40.0, seed: 8, f_start_hz: 0.1, f_stop_hz: 25.0}
 variants:
   - {id: td00ms, label: "t_d = 0 ms", set: {effects.delay.delay_s: 0.0}}

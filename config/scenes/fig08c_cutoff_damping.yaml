@@ -3,7 +3,8 @@ description: >
   Paper Fig. 8c / section 6.3.2: effect of the velocity-filter cut-off on damping.
   Spring-damper K = 25 N/m, B = 1.5 N s/m, no external delay, cut-offs 0.1, 1, 5, 10, 50 and
   150 Hz. Device: the identified Phantom (m = 94 g, b = 0.10 N s/m), T = 1 ms. Excitation: the
-  paper's chirp 0.1-25 Hz; 1 N peak and 40 s (our choice).
+  paper's chirp 0.1-25 Hz; 1 N peak and 40 s (our choice). Encoder noise of 0.5 um (our choice, as for the open-loop
+  scene) makes repeated runs differ.
 device: {mass_kg: 0.094, damping_Ns_per_m: 0.10}
 environment: {type: spring_damper, stiffness_N_per_m: 25.0, damping_Ns_per_m: 1.5}
 render: {sample_period_s: 0.001}
@@ -11,6 +12,7 @@ effects:
   sampling: {}
   velocity_filter: {cutoff_hz: 150.0}
   delay: {delay_s: 0.0}
+  noise: {std_m: 5.0e-7}
 excitation: {type: chirp, amplitude_N: 1.0, duration_s: 40.0, seed: 8, f_start_hz: 0.1, f_stop_hz: 25.0}
 variants:
   - {id: fc0p1hz, label: "f_c = 0.1 Hz", set: {effects.velocity_filter.cutoff_hz: 0.1}}

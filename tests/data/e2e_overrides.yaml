@@ -12,3 +12,20 @@ sweeps:
       effects.velocity_filter.cutoff_rad_s: [1000.0]
     chunk_size: 2
     n_points: 60
+capture:
+  scenes:
+    - {scene: config/scenes/fig07_spring_damper_delay.yaml, runs: 1}
+    - {scene: config/scenes/phantom_open_loop.yaml, runs: 2}
+    - {scene: config/scenes/fig08a_delay_stiffness.yaml, runs: 1}
+    - {scene: config/scenes/fig08b_delay_damping.yaml, runs: 1}
+    - {scene: config/scenes/fig08c_cutoff_damping.yaml, runs: 1}
+characterize:
+  n_points: 300
+fig08:
+  sensitivity:
+    upper_hz: [5.0, 25.0]
+    weights: [linear, per_decade]
+table1:
+  search:
+    cutoffs_rad_s: [3000.0]
+    delays_s: [0.001]

@@ -19,8 +19,10 @@ rule capture_simulated:
     input:
         scene=lambda wc: CAPTURE_SCENES[wc.scene][0],
     output:
-        # Raw data: write-protected, and the writer refuses to replace an existing file.
-        capture=protected(f"{CAPTURE_DIR}/{{scene}}/sim{{run}}.parquet"),
+        # A simulated run is derived from its scene: it is remade when the scene changes
+        # (Snakemake removes the old file first). Device captures (any other name) are made
+        # by `hapfid capture`, which never replaces a file, and no rule writes them.
+        capture=f"{CAPTURE_DIR}/{{scene}}/sim{{run}}.parquet",
     wildcard_constraints:
         scene="|".join(map(re.escape, CAPTURE_SCENES)),
         run=r"\d+",

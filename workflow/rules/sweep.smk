@@ -24,6 +24,7 @@ rule sweep_chunk:
     params:
         spec=lambda wc: SWEEPS[wc.sweep],
     wildcard_constraints:
+        sweep="|".join(SWEEPS),
         chunk=r"\d+",
     log:
         out("logs/sweeps/{sweep}/chunk{chunk}.log"),
@@ -47,6 +48,8 @@ rule sweep_summary:
         ),
         png=out("sweeps/{sweep}_summary.png"),
         prov=out("sweeps/{sweep}_summary.prov.json"),
+    wildcard_constraints:
+        sweep="|".join(SWEEPS),
     log:
         out("logs/sweeps/{sweep}_summary.log"),
     conda:

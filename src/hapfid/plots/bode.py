@@ -9,6 +9,7 @@ energy-generating regions where it is negative are visible.
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -102,8 +103,8 @@ def bode_effective_figure(
     if not any_high_order:
         ax["high"].text(0.5, 0.5, "no EIF / EJF in band", transform=ax["high"].transAxes,
                         ha="center", va="center", color="0.4")
-    if title:
-        fig.suptitle(title)
+    if title:  # long computed titles wrap instead of running off the page
+        fig.suptitle("\n".join(textwrap.fill(line, 100) for line in title.splitlines()))
     return fig
 
 

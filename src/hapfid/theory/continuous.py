@@ -49,11 +49,12 @@ def continuous_impedance(scene: Scene, omega: np.ndarray | float) -> np.ndarray:
         if effect.impedance_role == "factor":
             feedback = feedback * effect.feedback_factor(s, T)
             velocity = velocity * effect.velocity_factor(s)
-    spring: np.ndarray | float = 0.0
-    if scene.K:
-        at_pole = w == 0
-        if at_pole.any():  # K / s is inf at s = 0; keep the warning already issued clean
-            spring = np.where(at_pole, np.inf, scene.K / np.where(at_pole, 1.0, s))
-        else:
-            spring = scene.K / s
-    return scene.m * s + scene.b + feedback * (spring + scene.B * velocity)
+    if not (scene.K and np.any(w == 0)):
+        spring = scene.K / s if scene.K else 0.0
+        return scene.m * s + scene.b + feedback * (spring + scene.B * velocity)
+    # At the spring's pole s = 0 the value is inf (warned above); elsewhere as usual.
+    at_pole = w == 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spring = scene.K / np.where(at_pole, 1.0, s)
+        z = scene.m * s + scene.b + feedback * (spring + scene.B * velocity)
+    return np.where(at_pole, complex(np.inf, 0.0), z)

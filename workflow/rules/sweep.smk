@@ -1,17 +1,6 @@
 # Scale-out: a sweep (config `sweeps:`) is expanded into one characterization job per chunk of
 # its grid; on a cluster each chunk is one job (see workflow/profiles/slurm).
-from hapfid.sweep import n_chunks
-
 SWEEPS = config.get("sweeps", {})
-
-
-def sweep_chunk_files(wildcards):
-    spec = SWEEPS[wildcards.sweep]
-    return expand(
-        out("sweeps/{sweep}/chunk{chunk}.parquet"),
-        sweep=wildcards.sweep,
-        chunk=range(n_chunks(spec["grid"], spec["chunk_size"])),
-    )
 
 
 rule sweep_chunk:

@@ -99,3 +99,12 @@ def test_manifest_guard_and_diff(chain):
     assert diff.moved["table9_demo.csv"] == [(0, "K", "50.123", "50.5")]
     assert "50.123 -> 50.5" in diff.format()
     assert diff_releases(rel, rel).format().startswith("identical")
+
+
+def test_figures_embed_their_provenance_without_the_creation_time(chain):
+    from PIL import Image
+
+    embedded = json.loads(Image.open(chain / "rel" / "fig99_demo.png").text[PARQUET_KEY])
+    assert embedded["rule"] == "table" and "created" not in embedded
+    assert embedded["inputs"]["estimate"][0]["path"] == "estimate.parquet"
+    assert PARQUET_KEY.encode() in (chain / "rel" / "fig99_demo.pdf").read_bytes()

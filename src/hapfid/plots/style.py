@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -12,7 +13,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ..provenance import write_sidecar  # noqa: E402
+from ..provenance import PARQUET_KEY, write_sidecar  # noqa: E402
 
 __all__ = ["STYLE", "apply_style", "save_figure"]
 
@@ -46,8 +47,10 @@ def save_figure(fig: plt.Figure, stem: str | Path, provenance: Mapping[str, Any]
     """Save ``fig`` as ``stem.pdf`` and ``stem.png`` plus the ``stem.prov.json`` sidecar.
 
     The files are byte-reproducible: PNG ``Software`` and PDF ``Creator``/``Producer``/
-    ``CreationDate`` are pinned (no timestamps, no version strings; the versions live in the
-    sidecar) and ``SOURCE_DATE_EPOCH`` is set for the save if the caller has not set it.
+    ``CreationDate`` are pinned and ``SOURCE_DATE_EPOCH`` is set for the save if the caller has
+    not set it. The provenance record is embedded too (PNG text chunk ``hapfid.provenance``, PDF
+    ``Subject``) without its creation time, so a file carries what made it even apart from its
+    sidecar, and the same inputs, parameters and code give the same bytes.
 
     Returns
     -------
@@ -59,8 +62,11 @@ def save_figure(fig: plt.Figure, stem: str | Path, provenance: Mapping[str, Any]
     stem.parent.mkdir(parents=True, exist_ok=True)
     pdf, png = stem.with_suffix(".pdf"), stem.with_suffix(".png")
     os.environ.setdefault("SOURCE_DATE_EPOCH", "0")
-    fig.savefig(pdf, metadata={"Creator": "hapfid", "Producer": "hapfid", "CreationDate": None})
-    fig.savefig(png, metadata={"Software": "hapfid"})
+    embedded = json.dumps({k: v for k, v in provenance.items() if k != "created"},
+                          sort_keys=True)
+    fig.savefig(pdf, metadata={"Creator": "hapfid", "Producer": "hapfid", "CreationDate": None,
+                               "Subject": f"{PARQUET_KEY} {embedded}"})
+    fig.savefig(png, metadata={"Software": "hapfid", PARQUET_KEY: embedded})
     plt.close(fig)
     sidecar = write_sidecar(stem, provenance, [pdf, png])
     return [pdf, png, sidecar]

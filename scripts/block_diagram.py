@@ -10,11 +10,16 @@ from hapfid.provenance import provenance_record
 
 def main(smk) -> None:
     scene = load_scene(smk.input.scene)
-    record = provenance_record(rule=smk.rule, inputs={"scene": smk.input.scene},
-                               params={"figure": smk.wildcards.fig, "model": smk.params.model},
-                               config=smk.config, config_paths=[f"diagrams.{smk.wildcards.fig}"])
-    save_figure(block_diagram_figure(scene, smk.params.model),
-                smk.output.pdf.removesuffix(".pdf"), record)
+    record = provenance_record(
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene},
+        params={"figure": smk.wildcards.fig, "model": smk.params.model},
+        config=smk.config,
+        config_paths=[f"diagrams.{smk.wildcards.fig}"],
+    )
+    save_figure(
+        block_diagram_figure(scene, smk.params.model), smk.output.pdf.removesuffix(".pdf"), record
+    )
 
 
 if __name__ == "__main__":

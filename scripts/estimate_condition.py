@@ -12,12 +12,18 @@ def main(smk) -> None:
     settings = dict(smk.params.settings)
     response = estimate_condition(list(smk.input.captures), scene, **settings)
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene, "captures": list(smk.input.captures)},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene, "captures": list(smk.input.captures)},
         params={"condition": scene.name, **settings},
+        config=smk.config,
+        config_paths=["estimate.frequency"],
     )
     write_estimate(response, smk.output.estimate, record)
-    print(f"{scene.name}: {response.trusted.sum()} of {response.omega.size} frequencies "
-          f"trusted, {len(smk.input.captures)} capture(s)", file=sys.stderr)
+    print(
+        f"{scene.name}: {response.trusted.sum()} of {response.omega.size} frequencies "
+        f"trusted, {len(smk.input.captures)} capture(s)",
+        file=sys.stderr,
+    )
 
 
 if __name__ == "__main__":

@@ -11,16 +11,28 @@ from hapfid.tables import write_table
 def main(smk) -> None:
     scene = load_scene(smk.input.scene).variant(smk.params.condition)
     table = estimator_choices(
-        smk.input.capture, scene, low_fraction=smk.params.low_fraction,
+        smk.input.capture,
+        scene,
+        low_fraction=smk.params.low_fraction,
         window_points=smk.params.window_points,
     )
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene, "capture": smk.input.capture},
-        params={"condition": scene.name, "window_points": smk.params.window_points,
-                "low_fraction": smk.params.low_fraction},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene, "capture": smk.input.capture},
+        params={
+            "condition": scene.name,
+            "window_points": smk.params.window_points,
+            "low_fraction": smk.params.low_fraction,
+        },
+        config=smk.config,
+        config_paths=["estimate.frequency.window_points", "estimate.low_fraction"],
     )
-    write_table(table, smk.output.csv.removesuffix(".csv"), record,
-                caption=f"Estimator choices on {scene.name}")
+    write_table(
+        table,
+        smk.output.csv.removesuffix(".csv"),
+        record,
+        caption=f"Estimator choices on {scene.name}",
+    )
     print(table.to_string(), file=sys.stderr)
 
 

@@ -21,8 +21,11 @@ def main(smk) -> None:
     title = f"{smk.wildcards.fig} (estimates from captures)\n{scene_summary(conditions[0][1])}"
     fig = fig07_figure(conditions, title=title)
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene, "estimates": list(smk.input.estimates)},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene, "estimates": list(smk.input.estimates)},
         params={"figure": smk.wildcards.fig},
+        config=smk.config,
+        config_paths=["estimate.fig07"],
     )
     save_figure(fig, smk.output.pdf.removesuffix(".pdf"), record)
 

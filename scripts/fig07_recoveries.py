@@ -11,16 +11,21 @@ from hapfid.tables import write_table
 
 def main(smk) -> None:
     base = load_scene(smk.input.scene)
-    conditions = [
-        (base.variant(Path(p).stem), read_estimate(p)) for p in smk.input.estimates
-    ]
+    conditions = [(base.variant(Path(p).stem), read_estimate(p)) for p in smk.input.estimates]
     table = rendered_recoveries(conditions, low_fraction=smk.params.low_fraction)
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene, "estimates": list(smk.input.estimates)},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene, "estimates": list(smk.input.estimates)},
         params={"low_fraction": smk.params.low_fraction},
+        config=smk.config,
+        config_paths=["estimate.low_fraction"],
     )
-    write_table(table, smk.output.csv.removesuffix(".csv"), record,
-                caption="Fig. 7: estimated ES and low-frequency ED against K and b + B - K tau")
+    write_table(
+        table,
+        smk.output.csv.removesuffix(".csv"),
+        record,
+        caption="Fig. 7: estimated ES and low-frequency ED against K and b + B - K tau",
+    )
     print(table.to_string(), file=sys.stderr)
 
 

@@ -13,13 +13,18 @@ def main(smk) -> None:
     named = zip(smk.params.layers, smk.input.layers, strict=True)
     layers = {name: read_layer(path) for name, path in named}
     settings = smk.params.settings
-    note = (f"theory: optimal MBK (eq. 9) over {settings['band_hz'][0]:g}-"
-            f"{settings['band_hz'][1]:g} Hz, {settings['weight']} weight, "
-            f"{settings['model']} model")
+    note = (
+        f"theory: optimal MBK (eq. 9) over {settings['band_hz'][0]:g}-"
+        f"{settings['band_hz'][1]:g} Hz, {settings['weight']} weight, "
+        f"{settings['model']} model"
+    )
     fig = fig08_panel(smk.params.panel, layers, load_scene(smk.input.scene), note)
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene, "layers": list(smk.input.layers)},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene, "layers": list(smk.input.layers)},
         params={"panel": smk.params.panel, "layers": list(smk.params.layers), **settings},
+        config=smk.config,
+        config_paths=["fig08.characterize", "fig08.layers", "characterize"],
     )
     save_figure(fig, smk.output.pdf.removesuffix(".pdf"), record)
 

@@ -13,12 +13,20 @@ from hapfid.tables import write_table
 def main(smk) -> None:
     scenes = {"a": load_scene(smk.input.a), "b": load_scene(smk.input.b)}
     settings, spec = dict(smk.params.settings), smk.params.sensitivity
-    table = slope_sensitivity(scenes, settings, spec["upper_hz"],
-                              {w: w for w in spec["weights"]})
-    record = provenance_record(rule=smk.rule, inputs={"a": smk.input.a, "b": smk.input.b},
-                               params={**settings, **spec})
-    write_table(table, smk.output.csv.removesuffix(".csv"), record,
-                caption="Fig. 8 claims against the characterization band and weight")
+    table = slope_sensitivity(scenes, settings, spec["upper_hz"], {w: w for w in spec["weights"]})
+    record = provenance_record(
+        rule=smk.rule,
+        inputs={"a": smk.input.a, "b": smk.input.b},
+        params={**settings, **spec},
+        config=smk.config,
+        config_paths=["fig08.sensitivity", "fig08.characterize", "characterize"],
+    )
+    write_table(
+        table,
+        smk.output.csv.removesuffix(".csv"),
+        record,
+        caption="Fig. 8 claims against the characterization band and weight",
+    )
     save_figure(sensitivity_figure(table, scenes), smk.output.pdf.removesuffix(".pdf"), record)
     print(table.to_string(), file=sys.stderr)
 

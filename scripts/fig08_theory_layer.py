@@ -11,8 +11,11 @@ def main(smk) -> None:
     settings = dict(smk.params.settings)
     layer = theory_layer(smk.wildcards.panel, load_scene(smk.input.scene), settings)
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene},
         params={"panel": smk.wildcards.panel, **settings},
+        config=smk.config,
+        config_paths=["fig08.characterize", "characterize"],
     )
     write_layer(layer, smk.output.layer, record)
     print(layer.to_string(), file=sys.stderr)

@@ -11,8 +11,10 @@ def main(smk) -> None:
     trials, source = read_trials(smk.input.trials)
     layer = perceived_layer(trials, smk.wildcards.panel)
     record = provenance_record(
-        rule=smk.rule, inputs={"trials": smk.input.trials},
-        params={"panel": smk.wildcards.panel}, extra={"trials_source": source["trials_source"]},
+        rule=smk.rule,
+        inputs={"trials": smk.input.trials},
+        params={"panel": smk.wildcards.panel},
+        extra={"trials_source": source["trials_source"]},
     )
     write_layer(layer, smk.output.layer, record)
     print(f"wrote {smk.output.layer} ({len(layer)} conditions)", file=sys.stderr)

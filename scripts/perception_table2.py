@@ -10,16 +10,17 @@ from hapfid.tables import write_table
 
 def main(smk) -> None:
     trials, source = read_trials(smk.input.trials)
-    stats = analyze(
-        trials, sigmoid_x=smk.params.sigmoid_x, confidence=smk.params.confidence_level
-    )
+    stats = analyze(trials, sigmoid_x=smk.params.sigmoid_x, confidence=smk.params.confidence_level)
     record = provenance_record(
-        rule=smk.rule, inputs={"trials": smk.input.trials},
+        rule=smk.rule,
+        inputs={"trials": smk.input.trials},
         params={"sigmoid_x": smk.params.sigmoid_x, "confidence": smk.params.confidence_level},
         extra={
             "trials_source": source["trials_source"],
             "anova": {name: asdict(st.anova) for name, st in stats.items()},
         },
+        config=smk.config,
+        config_paths=["perception.sigmoid_x", "perception.confidence_level"],
     )
     caption = (
         f"Table 2: statistics for perceived dynamics ({source['trials_source']} trials; "

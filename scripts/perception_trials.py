@@ -14,8 +14,13 @@ def main(smk) -> None:
     files = list(smk.input.files)
     trials = collect_trials(files, theory, smk.params.model)
     record = provenance_record(
-        rule=smk.rule, inputs={"theory": list(smk.input.theory), "trial_files": files},
-        params={"model": smk.params.model}, extra={"trials_source": trials_source(files)},
+        rule=smk.rule,
+        inputs={"theory": list(smk.input.theory), "trial_files": files},
+        params={"model": smk.params.model},
+        extra={"trials_source": trials_source(files)},
+        # the perceptual model's parameters matter only when there are no trial files
+        config=smk.config,
+        config_paths=[] if files else ["perception"],
     )
     write_trials(trials, smk.output.trials, record)
     print(

@@ -11,16 +11,26 @@ def main(smk) -> None:
     spec = smk.params.spec
     chunk = int(smk.wildcards.chunk)
     table = characterize_chunk(
-        load_scene(smk.input.scene), spec["grid"], chunk, spec["chunk_size"],
-        band_rad_s=tuple(spec["band_rad_s"]), n_points=spec["n_points"], weight=spec["weight"],
+        load_scene(smk.input.scene),
+        spec["grid"],
+        chunk,
+        spec["chunk_size"],
+        band_rad_s=tuple(spec["band_rad_s"]),
+        n_points=spec["n_points"],
+        weight=spec["weight"],
     )
-    record = provenance_record(rule=smk.rule, inputs={"scene": smk.input.scene},
-                               params={"sweep": smk.wildcards.sweep, "chunk": chunk, **spec},
-                               config=smk.config,
-                               config_paths=[f"sweeps.{smk.wildcards.sweep}"])
+    record = provenance_record(
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene},
+        params={"sweep": smk.wildcards.sweep, "chunk": chunk, **spec},
+        config=smk.config,
+        config_paths=[f"sweeps.{smk.wildcards.sweep}"],
+    )
     write_parquet(table, smk.output.table, record)
-    print(f"chunk {chunk}: {len(table)} scenes, {table.solve_time_s.sum():.2f} s solving",
-          file=sys.stderr)
+    print(
+        f"chunk {chunk}: {len(table)} scenes, {table.solve_time_s.sum():.2f} s solving",
+        file=sys.stderr,
+    )
 
 
 if __name__ == "__main__":

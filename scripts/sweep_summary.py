@@ -11,8 +11,11 @@ from hapfid.provenance import provenance_record, write_parquet
 
 def main(smk) -> None:
     table = pd.concat([pd.read_parquet(p) for p in smk.input.chunks], ignore_index=True)
-    record = provenance_record(rule=smk.rule, inputs={"chunks": list(smk.input.chunks)},
-                               params={"sweep": smk.wildcards.sweep})
+    record = provenance_record(
+        rule=smk.rule,
+        inputs={"chunks": list(smk.input.chunks)},
+        params={"sweep": smk.wildcards.sweep},
+    )
     write_parquet(table, smk.output.table, record)
     figure = sweep_figure(table, title=f"sweep {smk.wildcards.sweep}: {len(table)} scenes")
     save_figure(figure, smk.output.pdf.removesuffix(".pdf"), record)

@@ -14,8 +14,11 @@ def main(smk) -> None:
     conditions = [(base.variant(name), files) for name, files in smk.params.captures.items()]
     layer = sysid_layer(smk.wildcards.panel, conditions, **settings)
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene, "captures": list(smk.input.captures)},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene, "captures": list(smk.input.captures)},
         params={"panel": smk.wildcards.panel, **settings},
+        config=smk.config,
+        config_paths=["estimate.sysid"],
     )
     write_layer(layer, smk.output.layer, record)
     print(layer.to_string(), file=sys.stderr)

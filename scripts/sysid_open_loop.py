@@ -11,10 +11,18 @@ def main(smk) -> None:
     settings = dict(smk.params.settings)
     table = open_loop_sysid(list(smk.input.captures), **settings)
     record = provenance_record(
-        rule=smk.rule, inputs={"captures": list(smk.input.captures)}, params=settings
+        rule=smk.rule,
+        inputs={"captures": list(smk.input.captures)},
+        params=settings,
+        config=smk.config,
+        config_paths=["estimate.sysid"],
     )
-    write_table(table, smk.output.csv.removesuffix(".csv"), record,
-                caption="Open-loop identification of the device, per run, mean and sd")
+    write_table(
+        table,
+        smk.output.csv.removesuffix(".csv"),
+        record,
+        caption="Open-loop identification of the device, per run, mean and sd",
+    )
     print(table.to_string(), file=sys.stderr)
 
 

@@ -21,13 +21,19 @@ def main(smk) -> None:
     compute = {
         "table1_optimal_mbk": lambda: t1.table1(scene, settings),
         "table1_search": lambda: t1.family_search(
-            scene, settings, search["cutoffs_rad_s"], search["delays_s"], t1.READINGS),
+            scene, settings, search["cutoffs_rad_s"], search["delays_s"], t1.READINGS
+        ),
         "table1_sensitivity": lambda: t1.sensitivity(scene, settings),
         "table1_log_readings": lambda: t1.weight_readings(scene, settings),
     }
     table = compute[name]()
-    record = provenance_record(rule=smk.rule, inputs={"scene": smk.input.scene},
-                               params={"table": name, **settings, "search": dict(search)})
+    record = provenance_record(
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene},
+        params={"table": name, **settings, "search": dict(search)},
+        config=smk.config,
+        config_paths=["table1", "characterize"],
+    )
     write_table(table, smk.output.csv.removesuffix(".csv"), record, caption=CAPTIONS[name])
     print(table.to_string(), file=sys.stderr)
 

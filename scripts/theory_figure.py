@@ -12,13 +12,17 @@ def main(smk) -> None:
     spec = smk.params.spec
     scene = load_scene(smk.input.scene)
     fig = theory_figure(
-        scene, models=spec.get("models", ["continuous"]), marks=spec.get("marks", []),
+        scene,
+        models=spec.get("models", ["continuous"]),
+        marks=spec.get("marks", []),
         n_points=smk.params.n_points,
     )
     record = provenance_record(
-        rule=smk.rule, inputs={"scene": smk.input.scene},
+        rule=smk.rule,
+        inputs={"scene": smk.input.scene},
         params={"figure": smk.wildcards.fig, "spec": dict(spec), "n_points": smk.params.n_points},
-        config=smk.config, config_paths=[f"theory.figures.{smk.wildcards.fig}", "theory.n_points"],
+        config=smk.config,
+        config_paths=[f"theory.figures.{smk.wildcards.fig}", "theory.n_points"],
     )
     save_figure(fig, smk.output.pdf.removesuffix(".pdf"), record)
     print(f"wrote {smk.output.pdf} ({len(list(scene.variants()))} variants)", file=sys.stderr)

@@ -84,7 +84,7 @@ class AuditNode:
             "path": self.path, "role": self.role, "status": self.status, "stale": self.stale,
             "recorded_sha256": self.recorded_sha256, "current_sha256": self.current_sha256,
             "rule": rec.get("rule"), "params": rec.get("params"), "code": rec.get("code"),
-            "source": rec.get("source"),
+            "source": rec.get("source") or _capture_source(rec.get("capture")),
             "param_changes": [{"path": p, "recorded": a, "current": b}
                               for p, a, b in self.param_changes],
             "children": [c.to_dict() for c in self.children],
@@ -218,8 +218,9 @@ def _format(node: AuditNode, lines: list[str], prefix: str, last: bool, top: boo
     code = rec.get("code") or {}
     if code.get("git_commit"):
         bits.append(f"commit={code['git_commit'][:10]}{'+dirty' if code.get('git_dirty') else ''}")
-    if rec.get("source"):
-        bits.append(f"source={_short(rec['source'])}")
+    source = rec.get("source") or _capture_source(rec.get("capture"))
+    if source:
+        bits.append(f"source={_short(source)}")
     if node.stale:
         bits.append("STALE")
     label = node.path if top else f"{node.role}: {node.path}"
@@ -236,8 +237,19 @@ def _has_config(node: AuditNode) -> bool:
     return bool((node.record or {}).get("config")) or any(_has_config(c) for c in node.children)
 
 
+def _capture_source(capture: Any) -> dict[str, Any] | None:
+    # A capture's record says where its samples came from: a device or the simulator.
+    if not isinstance(capture, dict) or "source" not in capture:
+        return None
+    info = {"kind": capture["source"], "seed": capture.get("seed"), "run": capture.get("run")}
+    for key in ("simulator", "device"):
+        if isinstance(capture.get(key), dict):
+            info.update({f"{key}.{k}": v for k, v in capture[key].items()})
+    return {k: v for k, v in info.items() if v is not None}
+
+
 def _short(source: Any) -> str:
     if isinstance(source, dict):
         return ",".join(f"{k}={v}" for k, v in sorted(source.items())
-                        if k in ("kind", "type", "seed", "device", "serial", "firmware"))
+                        if not isinstance(v, dict | list))
     return str(source)

@@ -7,21 +7,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from .._phi import phi1, phi2
 from .base import Effect, SimContext, Stage, number_param_schema
 
 __all__ = ["CoulombFriction"]
-
-
-def _phi1(y: float) -> float:
-    """(e^y - 1) / y, exact at y = 0."""
-    return math.expm1(y) / y if y != 0 else 1.0
-
-
-def _phi2(y: float) -> float:
-    """(e^y - 1 - y) / y^2, with a series where cancellation would cost digits."""
-    if abs(y) < 1e-4:
-        return 0.5 + y / 6.0 + y * y / 24.0
-    return (math.expm1(y) - y) / (y * y)
 
 
 @dataclass(frozen=True)
@@ -53,8 +42,8 @@ class CoulombFriction(Effect):
         def slide(x: float, v: float, fe: float, h: float) -> tuple[float, float]:
             y = -a * h
             return (
-                x + v * h * _phi1(y) + fe / m * h * h * _phi2(y),
-                v * math.exp(y) + fe / m * h * _phi1(y),
+                x + v * h * phi1(y) + fe / m * h * h * phi2(y),
+                v * math.exp(y) + fe / m * h * phi1(y),
             )
 
         def advance(x: float, v: float, force: float) -> tuple[float, float]:

@@ -37,6 +37,7 @@ from typing import Literal
 
 import numpy as np
 
+from .._phi import phi1, phi2
 from ..effects import Sampling
 from ..scene import Scene, SceneError
 from ._common import as_omega, warn_excluded_effects, warn_if_at_pole
@@ -44,18 +45,6 @@ from ._common import as_omega, warn_excluded_effects, warn_if_at_pole
 __all__ = ["HumanForce", "hybrid_impedance", "zoh_device_inverse"]
 
 HumanForce = Literal["continuous", "held"]
-
-
-def _phi1(x: float) -> float:
-    """(e^x - 1) / x, exact at x = 0."""
-    return float(np.expm1(x) / x) if x != 0 else 1.0
-
-
-def _phi2(x: float) -> float:
-    """(e^x - 1 - x) / x^2, with a series where cancellation would cost digits."""
-    if abs(x) < 1e-4:
-        return 0.5 + x / 6.0 + x * x / 24.0 + x**3 / 120.0
-    return float((np.expm1(x) - x) / (x * x))
 
 
 def zoh_device_inverse(scene: Scene, z: np.ndarray) -> np.ndarray:
@@ -71,9 +60,9 @@ def zoh_device_inverse(scene: Scene, z: np.ndarray) -> np.ndarray:
     m, b, T = scene.m, scene.b, scene.sample_period_s
     x = -(b / m) * T
     E = float(np.exp(x))
-    ad01 = T * _phi1(x)
-    bd0 = T * T * _phi2(x) / m
-    bd1 = T * _phi1(x) / m
+    ad01 = T * phi1(x)
+    bd0 = T * T * phi2(x) / m
+    bd1 = T * phi1(x) / m
     return (z - 1.0) * (z - E) / (bd0 * (z - E) + ad01 * bd1)
 
 

@@ -19,7 +19,7 @@ import pandas as pd
 from scipy import signal
 
 import hapfid
-from hapfid.theory.hybrid import _phi1, _phi2
+from hapfid._phi import phi1, phi2
 
 
 def discrete_tf(scene: hapfid.Scene) -> tuple[np.ndarray, np.ndarray]:
@@ -27,7 +27,7 @@ def discrete_tf(scene: hapfid.Scene) -> tuple[np.ndarray, np.ndarray]:
     m, b, T = scene.m, scene.b, scene.sample_period_s
     x = -(b / m) * T
     E = math.exp(x)
-    ad01, bd0, bd1 = T * _phi1(x), T * T * _phi2(x) / m, T * _phi1(x) / m
+    ad01, bd0, bd1 = T * phi1(x), T * T * phi2(x) / m, T * phi1(x) / m
     num_g = np.array([0.0, bd0, ad01 * bd1 - bd0 * E])
     den_g = np.convolve([1.0, -1.0], [1.0, -E])
     # C(q) = q^k (K (1 - a q) + B (1 - a)(1 - q) / T) / (1 - a q), a = exp(-w0 T)

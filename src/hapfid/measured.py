@@ -24,13 +24,12 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import pyarrow as pa
 import pyarrow.parquet as pq
 
 from .estimate import FrequencyResponse, combine_responses, estimate_impedance
 from .fig08 import PANELS, panel_x
 from .logs import read_capture
-from .provenance import PARQUET_KEY
+from .provenance import write_parquet
 from .scene import Scene
 from .sysid import identify_mbk
 from .theory import closed_loop_impedance, effective_impedances
@@ -85,14 +84,8 @@ def estimate_condition(
 
 def write_estimate(response: FrequencyResponse, path: str | Path, provenance: Mapping) -> Path:
     """Write an estimate as parquet, its settings and provenance in the file metadata."""
-    table = pa.Table.from_pandas(response.to_frame(), preserve_index=False)
-    meta = dict(table.schema.metadata or {})
-    meta[PARQUET_KEY.encode()] = json.dumps(provenance, sort_keys=True).encode()
-    meta[ESTIMATE_KEY.encode()] = json.dumps(response.settings, sort_keys=True).encode()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    pq.write_table(table.replace_schema_metadata(meta), path)
-    return path
+    return write_parquet(response.to_frame(), path, provenance,
+                         extra_metadata={ESTIMATE_KEY: response.settings})
 
 
 def read_estimate(path: str | Path) -> FrequencyResponse:

@@ -182,11 +182,17 @@ def read_sidecar(output: str | Path) -> dict[str, Any]:
     return json.loads(sidecar_path(output).read_text())
 
 
-def write_parquet(table: Any, path: str | Path, record: Mapping[str, Any]) -> Path:
+def write_parquet(
+    table: Any,
+    path: str | Path,
+    record: Mapping[str, Any],
+    extra_metadata: Mapping[str, Any] | None = None,
+) -> Path:
     """Write a DataFrame to parquet with its provenance record in the file metadata.
 
-    The record is stored as JSON under :data:`PARQUET_KEY`, beside pandas' own metadata; the
-    file is written to a temporary name and renamed, so a reader never sees half a file.
+    The record is stored as JSON under :data:`PARQUET_KEY`, beside pandas' own metadata, and
+    each ``extra_metadata`` entry as JSON under its own key; the file is written to a temporary
+    name and renamed, so a reader never sees half a file.
     """
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -196,6 +202,8 @@ def write_parquet(table: Any, path: str | Path, record: Mapping[str, Any]) -> Pa
     arrow = pa.Table.from_pandas(table, preserve_index=False)
     meta = dict(arrow.schema.metadata or {})
     meta[PARQUET_KEY.encode()] = json.dumps(_jsonable(dict(record)), sort_keys=True).encode()
+    for key, value in (extra_metadata or {}).items():
+        meta[key.encode()] = json.dumps(_jsonable(value), sort_keys=True).encode()
     tmp = path.with_name(path.name + ".tmp")
     pq.write_table(arrow.replace_schema_metadata(meta), tmp)
     tmp.replace(path)

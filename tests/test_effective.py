@@ -76,3 +76,23 @@ def test_unwrap_refuses_bad_grids():
     with pytest.raises(ValueError, match="omega > 0"):
         hapfid.effective_impedances(np.ones(2, complex), np.array([0.0, 1.0]))
     assert hapfid.unwrap_phase(np.ones(0, complex), np.ones(0)).shape == (0,)
+
+
+def test_passivity_bands_are_where_damping_turns_negative():
+    from hapfid.theory import energy_generating_bands, is_passive
+
+    w = np.geomspace(0.1, 1000.0, 20001)
+    ideal = make_scene(cutoff_rad_s=None, delay_s=None, sampling=False)
+    assert is_passive(hapfid.closed_loop_impedance(ideal, w), w)
+    delayed = make_scene(K=50.0, B=1.0, cutoff_rad_s=1000.0, delay_s=0.015)
+    Z = hapfid.closed_loop_impedance(delayed, w)
+    bands = energy_generating_bands(Z, w)
+    assert bands and not is_passive(Z, w)
+    f = hapfid.theory.impedance_function(delayed)
+    for lo, hi in bands:
+        assert lo < hi
+        for edge in (lo, hi):
+            if w[0] < edge < w[-1]:  # an interior edge is a zero of Re Z
+                assert abs(f(np.array([edge]))[0].real) < 1e-3
+        assert f(np.array([np.sqrt(lo * hi)]))[0].real < 0
+    assert energy_generating_bands(-np.ones(3, complex), np.array([1.0, 2.0, 3.0])) == [(1.0, 3.0)]

@@ -11,6 +11,7 @@ from .closed_forms import (
 )
 from .effective import ORDERS, EffectiveImpedances, effective_impedances, unwrap_phase
 from .impedance import closed_loop_impedance, impedance_function
+from .passivity import energy_generating_bands, is_passive
 
 __all__ = [
     "ORDERS",
@@ -20,8 +21,10 @@ __all__ = [
     "damper_low_frequency_mass",
     "damping_bandwidth",
     "effective_impedances",
+    "energy_generating_bands",
     "high_frequency_damping",
     "impedance_function",
+    "is_passive",
     "low_frequency_damping",
     "stability_margin",
     "stiffness_bandwidth",

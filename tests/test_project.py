@@ -57,3 +57,19 @@ def test_every_config_key_has_description_and_default():
             walk(sub, f"{path}.{key}")
 
     walk(schema, "config")
+
+
+def test_every_module_declares_its_public_api_and_documents_it():
+    import importlib
+    import inspect
+    import pkgutil
+
+    import hapfid
+
+    for info in pkgutil.walk_packages(hapfid.__path__, "hapfid."):
+        module = importlib.import_module(info.name)
+        assert hasattr(module, "__all__"), f"{info.name} has no __all__"
+        for name in module.__all__:
+            obj = getattr(module, name)  # AttributeError if __all__ names something missing
+            if inspect.isfunction(obj) or inspect.isclass(obj):
+                assert (obj.__doc__ or "").strip(), f"{info.name}.{name} has no docstring"

@@ -12,6 +12,7 @@ that runs it::
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -87,6 +88,9 @@ def _next_free(folder: Path, prefix: str) -> str:
     return f"{prefix}{k}"
 
 
+_CLI_RUN_OFFSET = 1000
+
+
 def _run_capture(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -109,7 +113,11 @@ def _run_capture(args: argparse.Namespace) -> int:
     run = args.run or _next_free(folder, "clisim" if args.simulate else "dev")
     path = folder / f"{run}.parquet"
     if args.simulate:
-        capture = simulate_run(args.scene, scene.name, 0, path, duration_s=args.duration)
+        # Each CLI run draws its own noise: run index 1000 + N for clisim<N>, clear of the
+        # workflow's sim<N> runs (seed = scene seed + run index), so no two runs repeat.
+        digits = re.search(r"(\d+)$", run)
+        index = _CLI_RUN_OFFSET + (int(digits.group(1)) if digits else 0)
+        capture = simulate_run(args.scene, scene.name, index, path, duration_s=args.duration)
         print(f"no device attached: simulated {len(capture)} samples of {scene.name} "
               f"into {path} (source: simulator)", file=sys.stderr)
         return 0

@@ -27,10 +27,7 @@ def main(smk) -> None:
         config_paths=[f"sweeps.{smk.wildcards.sweep}"],
     )
     write_parquet(table, smk.output.table, record)
-    print(
-        f"chunk {chunk}: {len(table)} scenes, {table.solve_time_s.sum():.2f} s solving",
-        file=sys.stderr,
-    )
+    print(f"chunk {chunk}: {len(table)} scenes", file=sys.stderr)
 
 
 if __name__ == "__main__":

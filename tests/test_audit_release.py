@@ -101,6 +101,25 @@ def test_manifest_guard_and_diff(chain):
     assert diff_releases(rel, rel).format().startswith("identical")
 
 
+def test_diff_tells_content_from_embedded_metadata(chain):
+    rel, other = chain / "rel", chain / "rel2"
+    write_manifest(rel)
+    shutil.copytree(rel, other)
+    # the same figure saved with another provenance record: other bytes, same pixels
+    fig, _ = plt.subplots()
+    save_figure(fig, other / "fig99_demo", provenance_record(rule="other", params={"x": 1}))
+    write_manifest(other)
+    diff = diff_releases(rel, other)
+    assert diff.identical and diff.changed == []
+    assert set(diff.metadata_only) == {"fig99_demo.pdf", "fig99_demo.png"}
+    fig, ax = plt.subplots()
+    ax.plot([0, 1], [1, 0])
+    save_figure(fig, other / "fig99_demo", provenance_record(rule="other", params={}))
+    write_manifest(other)
+    diff = diff_releases(rel, other)
+    assert set(diff.changed) == {"fig99_demo.pdf", "fig99_demo.png"} and not diff.identical
+
+
 def test_figures_embed_their_provenance_without_the_creation_time(chain):
     from PIL import Image
 

@@ -65,7 +65,7 @@ def _run_diff(args: argparse.Namespace) -> int:
         print(f"hapfid diff: {exc}", file=sys.stderr)
         return 2
     print(diff.format())
-    return 0 if not (diff.added or diff.removed or diff.changed) else 1
+    return 0 if diff.identical else 1
 
 
 @subcommand("release", "write the MANIFEST of a release directory (the workflow does this)")

@@ -96,52 +96,97 @@ def release_guard_message(release_dir: str | Path, outputs: list[str]) -> str | 
 
 @dataclass
 class ReleaseDiff:
-    """What differs between two releases."""
+    """What differs between two releases.
+
+    ``changed`` lists files whose content differs; ``metadata_only`` files whose bytes differ
+    only in embedded metadata (provenance: creation time, commit, input paths) -- the same
+    image pixels, the same table cells.
+    """
 
     added: list[str] = field(default_factory=list)
     removed: list[str] = field(default_factory=list)
     changed: list[str] = field(default_factory=list)
+    metadata_only: list[str] = field(default_factory=list)
     #: table path -> list of (row, column, old, new) for numbers that moved
     moved: dict[str, list[tuple[int, str, str, str]]] = field(default_factory=dict)
 
+    @property
+    def identical(self) -> bool:
+        """True when no file was added, removed or changed in content."""
+        return not (self.added or self.removed or self.changed)
+
     def format(self) -> str:
         """Human-readable summary."""
-        if not (self.added or self.removed or self.changed):
-            return "identical: every file has the same sha256"
         out = []
         for title, items in (("added", self.added), ("removed", self.removed),
                              ("changed", self.changed)):
             out += [f"{title}: {p}" for p in items]
         for table, cells in self.moved.items():
-            out.append(f"numbers moved in {table}:")
-            out += [f"  row {r} {c}: {a} -> {b}" for r, c, a, b in cells]
+            out.append(f"numbers moved in {table} ({len(cells)} cells):")
+            out += [f"  row {r} {c}: {a} -> {b}" for r, c, a, b in cells[:20]]
+            if len(cells) > 20:
+                out.append(f"  ... and {len(cells) - 20} more")
+        if self.metadata_only:
+            out.append(f"{len(self.metadata_only)} file(s) differ only in embedded metadata "
+                       "(provenance), not in content")
+        if self.identical:
+            out.insert(0, "identical content: every figure, table and data file is the same")
         return "\n".join(out)
 
 
 def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.0) -> ReleaseDiff:
-    """Compare two finished releases by their MANIFESTs, and their CSV tables cell by cell.
+    """Compare two finished releases: by MANIFEST hash, then by content where hashes differ.
 
-    Provenance sidecars and the MANIFEST itself are not reported (they always differ in their
-    creation time); the files they describe are.
+    Content means the decoded pixels of a PNG (its PDF twin follows it), the cells of a
+    parquet or CSV table, the bytes of anything else. Provenance sidecars and the MANIFEST are
+    not compared (they always differ in their creation time); the files they describe are.
     """
     a_dir, b_dir = Path(release_a), Path(release_b)
     a, b = read_manifest(a_dir), read_manifest(b_dir)
-    ignore = (".prov.json",)
-    keys_a = {k for k in a if not k.endswith(ignore)}
-    keys_b = {k for k in b if not k.endswith(ignore)}
-    diff = ReleaseDiff(added=sorted(keys_b - keys_a), removed=sorted(keys_a - keys_b),
-                       changed=sorted(k for k in keys_a & keys_b if a[k] != b[k]))
-    for rel in diff.changed:
-        if rel.endswith(".csv"):
-            cells = _moved_numbers(a_dir / rel, b_dir / rel, rtol)
-            if cells:
-                diff.moved[rel] = cells
+    keys_a = {k for k in a if not k.endswith(".prov.json")}
+    keys_b = {k for k in b if not k.endswith(".prov.json")}
+    diff = ReleaseDiff(added=sorted(keys_b - keys_a), removed=sorted(keys_a - keys_b))
+    differing = sorted(k for k in keys_a & keys_b if a[k] != b[k])
+    for rel in differing:
+        moved = _moved_cells(a_dir / rel, b_dir / rel, rtol)
+        if moved:
+            diff.moved[rel] = moved
+        same = _same_content(a_dir, b_dir, rel, differing) if moved is None else not moved
+        (diff.metadata_only if same else diff.changed).append(rel)
     return diff
 
 
-def _moved_numbers(old: Path, new: Path, rtol: float) -> list[tuple[int, str, str, str]]:
-    with open(old, newline="") as fa, open(new, newline="") as fb:
-        rows_a, rows_b = list(csv.DictReader(fa)), list(csv.DictReader(fb))
+def _same_content(a_dir: Path, b_dir: Path, rel: str, differing: list[str]) -> bool:
+    if rel.endswith(".png"):
+        from PIL import Image
+
+        with Image.open(a_dir / rel) as ia, Image.open(b_dir / rel) as ib:
+            return ia.size == ib.size and ia.mode == ib.mode and ia.tobytes() == ib.tobytes()
+    if rel.endswith(".pdf"):  # a PDF is the same figure as its PNG twin
+        twin = rel.removesuffix(".pdf") + ".png"
+        return twin not in differing or _same_content(a_dir, b_dir, twin, differing)
+    return False
+
+
+def _moved_cells(old: Path, new: Path, rtol: float) -> list[tuple[int, str, str, str]] | None:
+    """Cells that differ between two tables (CSV or parquet); ``None`` for other files."""
+    if old.suffix == ".csv":
+        with open(old, newline="") as fa, open(new, newline="") as fb:
+            rows_a, rows_b = list(csv.DictReader(fa)), list(csv.DictReader(fb))
+    elif old.suffix == ".parquet":
+        import pyarrow.parquet as pq
+
+        rows_a, rows_b = (
+            [{k: str(v) for k, v in r.items()} for r in pq.read_table(p).to_pylist()]
+            for p in (old, new)
+        )
+    else:
+        return None
+    return _moved_numbers(rows_a, rows_b, rtol)
+
+
+def _moved_numbers(rows_a: list[dict[str, str]], rows_b: list[dict[str, str]],
+                   rtol: float) -> list[tuple[int, str, str, str]]:
     moved = []
     for i, (ra, rb) in enumerate(zip(rows_a, rows_b, strict=False)):
         for col in ra:

@@ -65,8 +65,9 @@ def characterize_chunk(
     -------
     DataFrame
         One row per scene: the grid values, the fitted M, B, K, the achieved ADE, solver and
-        status, solve time, and the closed-form low-frequency damping ``b + B - K tau`` with
-        the stability margin for comparison.
+        status, and the closed-form low-frequency damping ``b + B - K tau`` with the stability
+        margin for comparison. Solve times are left out so that a rerun gives the same table
+        (timing belongs to the benchmarks).
     """
     points = grid_points(grid)
     if not 0 <= chunk < n_chunks(grid, chunk_size):
@@ -80,6 +81,5 @@ def characterize_chunk(
         margin = low_frequency_damping(scene)
         rows.append({**values, "scene": scene.name, "M_kg": fit.M_kg, "B_Ns_per_m": fit.B_Ns_per_m,
                      "K_N_per_m": fit.K_N_per_m, "ade": fit.ade, "solver": fit.solver,
-                     "status": fit.status, "solve_time_s": fit.solve_time_s,
-                     "closed_form_damping_Ns_per_m": margin, "stable_bound": margin > 0})
+                     "status": fit.status, "closed_form_damping_Ns_per_m": margin, "stable_bound": margin > 0})
     return pd.DataFrame(rows)

@@ -2,13 +2,20 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 import hapfid
 
 ROOT = Path(__file__).resolve().parents[1]
+
+# CI runs a fixed set of examples (no flaky red from a fresh random draw); local runs explore.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 def make_scene(

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 from conftest import ROOT, make_scene
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import minimize
 
@@ -140,14 +140,18 @@ def test_ade_refuses_bad_input_with_a_reason(kwargs, match):
     K=st.one_of(st.just(0.0), st.floats(1e-1, 1e5)),
     weight=st.sampled_from(["linear", "log"]),
 )
+@example(M=6.0, B=0.0, K=1.099609375, weight="log")  # undamped: Z = 0 at sqrt(K/M)
 @settings(max_examples=40, deadline=None)
 def test_exact_mbk_returns_itself_with_zero_ade(M, B, K, weight):
     if M == B == K == 0:
         return
     Z = mbk_impedance(M, B, K, GRID)
     fit = fit_mbk(Z, GRID, weight)
-    # The model returns the impedance to 1e-6 relative at every frequency ...
-    assert np.max(np.abs(fit.impedance(GRID) - Z) / np.abs(Z)) < 1e-6
+    # The model returns the impedance to 1e-6 of the size of its terms at every frequency.
+    # (Not of |Z|: an undamped MBK has Z = 0 at its resonance, where any parameter error,
+    # however small, is an unbounded fraction of |Z|.)
+    scale = M * GRID + B + K / GRID
+    assert np.max(np.abs(fit.impedance(GRID) - Z) / scale) < 1e-6
     # ... and each parameter to 1e-6 relative wherever its term is at least 1 % of |Z|
     # somewhere on the band (a term below that is determined only to 1e-6 of |Z|).
     terms = np.abs([M * GRID, np.full_like(GRID, B), K / GRID]) / np.abs(Z)

@@ -97,7 +97,7 @@ capture:
   # Scene files whose every variant is captured, with the number of simulated runs per
   # variant (used when no device is attached; see workflow/rules/capture.smk).
   scenes:
-    - {scene: config/scenes/fig07_spring_damper_delay.yaml, runs: 1}
+    - {scene: config/scenes/fig07_spring_damper_delay.yaml, runs: 3}
     - {scene: config/scenes/phantom_open_loop.yaml, runs: 5}
     - {scene: config/scenes/fig08a_delay_stiffness.yaml, runs: 3}
     - {scene: config/scenes/fig08b_delay_damping.yaml, runs: 3}

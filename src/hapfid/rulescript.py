@@ -23,6 +23,9 @@ parameters (:meth:`RuleScript.record`) and the stem of a ``multiext`` output fam
 
 from __future__ import annotations
 
+import gc
+import logging
+import os
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
@@ -148,13 +151,42 @@ def run(main: Callable[[RuleScript], None], smk: Any) -> None:
         The ``snakemake`` object of the job. Its first log file (if any) receives everything
         written to stderr, including the traceback of an error, which ends the job; a
         :class:`~hapfid.exceptions.StabilityWarning` is printed on the run's console too.
+
+    Notes
+    -----
+    In the script's own process (``main`` defined in ``__main__``) the process ends as soon
+    as ``main`` returns, without the interpreter's teardown (:func:`_end_job`); called from
+    another module, ``run`` returns.
     """
     if smk.log:
         # Left redirected: the job's process ends with the script, and an uncaught error's
         # traceback (printed after main returns) must reach the log too.
         sys.stderr = open(smk.log[0], "w", buffering=1)  # noqa: SIM115
         _stability_on_console(smk.rule)
+    # A script's own process (main is its __main__'s function), not a caller's: what was
+    # imported stays for the process's life, so collections need not walk it again.
+    job = main.__module__ == "__main__"
+    if job:
+        gc.freeze()
     main(RuleScript(smk))
+    if job:
+        _end_job()
+
+
+def _end_job() -> None:
+    """End a rule script's process once its outputs are written, skipping the teardown.
+
+    Tearing down an interpreter that holds numpy, scipy, pandas and matplotlib costs about
+    0.2 CPU-s, in every job (issue 14). Every output is closed by then (files are written in
+    ``with`` blocks or by libraries that close them); what is still buffered is the log and
+    the console, flushed here. Only the script's own process ends: ``main`` must be the
+    ``__main__`` module's function, so a caller running :func:`run` in its process is left
+    alone. An error in ``main`` still ends the usual way, its traceback in the log.
+    """
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        stream.flush()
+    os._exit(0)
 
 
 def _stability_on_console(rule: str) -> None:

@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal
 
 import numpy as np
-from scipy import signal
 
 from ._series import as_series
 from .exceptions import IdentificationError
@@ -241,6 +240,8 @@ def identify_mbk(
     force = series.force_N
     if align == "zoh":
         force = np.concatenate([force[:1], 0.5 * (force[1:] + force[:-1])])
+    from scipy import signal  # ~0.6 s to import (it pulls scipy.stats): only when fitting
+
     sos = signal.butter(filter_order, cutoff_hz, fs=1.0 / T, output="sos")
     f = signal.sosfiltfilt(sos, force)
     x = signal.sosfiltfilt(sos, series.position_m)

@@ -6,7 +6,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from scipy import signal
 
 __all__ = ["MULTISINE_TONES", "excitation_force"]
 
@@ -59,12 +58,16 @@ def excitation_force(
     if kind == "white_noise":
         f = rng.standard_normal(n_samples)
         if band_limited:
+            from scipy import signal  # ~0.6 s to import: only where used (issue 14)
+
             sos = signal.butter(4, spec["f_stop_hz"], fs=1.0 / sample_period_s, output="sos")
             f = signal.sosfiltfilt(sos, f)
         return amp * f / np.sqrt(np.mean(f * f))
     if kind == "chirp":
         duration = n_samples * sample_period_s
         phi = -90.0 if spec.get("phase", "zero") == "zero" else rng.uniform(0.0, 360.0)
+        from scipy import signal
+
         return amp * signal.chirp(
             t, spec["f_start_hz"], duration, spec["f_stop_hz"], method="logarithmic", phi=phi
         )

@@ -16,7 +16,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy import signal
 
 from ..effects import Effect
 from .plant import Plant
@@ -91,6 +90,8 @@ def run_linear(
         Sensor-stage disturbance (position noise) in m per sample, or None.
 
     """
+    from scipy import signal  # ~0.6 s to import (it pulls scipy.stats): only when run (issue 14)
+
     x = signal.lfilter(poly.num_f, poly.den, force)
     if disturbance is not None:
         x = x + signal.lfilter(poly.num_d, poly.den, disturbance)

@@ -6,8 +6,9 @@ smoothed choice the same whole-record FFTs. Inside ``with shared_spectra():`` th
 keeps them, keyed by the capture's content (a BLAKE2 digest of its force and position) and by
 what was transformed, so an estimate is the same numbers, bit for bit, computed once. Outside
 such a block nothing is kept. The cache belongs to the block's thread (a context variable) and
-is dropped when the block ends: open one block per capture to bound its memory (about 30 MB
-for a 120 s capture at 1 kHz).
+is dropped when the block ends: open one block per capture to bound its memory (about 70 MB
+for a 120 s capture at 1 kHz). A capture object is validated once per block, so it must not
+be changed inside one.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 
 from ._series import Series
 
-__all__ = ["shared", "shared_spectra"]
+__all__ = ["shared", "shared_series", "shared_spectra"]
 
 T = TypeVar("T")
 _CACHE: ContextVar[dict | None] = ContextVar("hapfid_shared_spectra", default=None)
@@ -67,6 +68,37 @@ def shared(series: Series, key: Hashable, compute: Callable[[], T]) -> T:
     if full not in cache:
         cache[full] = _read_only(compute())
     return cache[full]
+
+
+def shared_series(capture: Any, key: Hashable, compute: Callable[[], Series]) -> Series:
+    """``compute()``: the validated :class:`Series` of ``capture``, once per block.
+
+    Every estimate of one capture object in a block then reads the same ``Series`` (validated
+    once, its content digested once). Keyed by the object itself (kept for the block, so
+    that its id is not reused) and ``key`` (what was read: the force column).
+
+    Parameters
+    ----------
+    capture : object
+        The capture as the caller passed it (a DataFrame or a ``Capture``).
+    key : hashable
+        What is read from it.
+    compute : callable
+        Validates and converts it.
+
+    Returns
+    -------
+    Series
+        The capture's series.
+    """
+    cache = _CACHE.get()
+    if cache is None:
+        return compute()
+    known = cache.setdefault("captures", {})
+    full = (id(capture), key)
+    if full not in known:
+        known[full] = (capture, compute())
+    return known[full][1]
 
 
 def _digest(cache: dict, series: Series) -> tuple:

@@ -123,12 +123,11 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 import pandas as pd
-from scipy import special  # stdtrit, ndtri: Student's t and normal quantiles, as scipy.stats
 
 from ._frames import frame as _frame
 from ._frames import quantity, summary_html
 from ._series import Series, as_series
-from ._shared_spectra import shared, shared_spectra
+from ._shared_spectra import shared, shared_series, shared_spectra
 from ._sweep import local_polynomial
 from .exceptions import EstimationError
 from .theory.effective import ORDERS, EffectiveImpedances, effective_impedances
@@ -284,6 +283,8 @@ class FrequencyResponse:
     @property
     def z_score(self) -> float:
         """Half-width of the confidence band in standard errors (1.96 for 95 %)."""
+        from scipy import special
+
         return float(special.ndtri(0.5 + self.confidence / 2.0))
 
     def effective(self) -> EffectiveImpedances:
@@ -514,7 +515,8 @@ def estimate_impedance(
     _check_choice("method", method, ("welch", "h1", "ratio", "paper"))
     _check_choice("motion", motion, ("position", "velocity"))
     _check_choice("align", align, ("zoh", "samples"))
-    series = as_series(capture, force_column=force_column)
+    series = shared_series(capture, force_column,
+                           lambda: as_series(capture, force_column=force_column))
     T = series.sample_period_s
     if not np.any(np.abs(np.diff(series.position_m)) > 0):
         raise EstimationError(f"{series.name}: position_m never moves; nothing to estimate")
@@ -845,12 +847,20 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
         d2 = 2.0 * (np.pi / (L * T)) ** 2 * np.cos(phase)
         S_f1 = np.zeros(w.size, dtype=complex)
         S_f2 = np.zeros(w.size, dtype=complex)
-        for rows in chunks:
-            f = segments["f"][rows]
-            f = f - f.mean(axis=1, keepdims=True)
+
+        def derivative_ffts() -> list[tuple[np.ndarray, np.ndarray]]:
+            out = []
+            for rows in chunks:
+                f = segments["f"][rows]
+                f = f - f.mean(axis=1, keepdims=True)
+                out.append((np.fft.rfft(f * d1, axis=1), np.fft.rfft(f * d2, axis=1)))
+            return out
+
+        for rows, (F1, F2) in zip(chunks, shared(series, ("welch_taper_derivatives", L),
+                                                 derivative_ffts), strict=True):
             F = np.conj(F_seg[rows])
-            S_f1 += (np.fft.rfft(f * d1, axis=1) * zoh * F).sum(axis=0)
-            S_f2 += (np.fft.rfft(f * d2, axis=1) * zoh * F).sum(axis=0)
+            S_f1 += (F1 * zoh * F).sum(axis=0)
+            S_f2 += (F2 * zoh * F).sum(axis=0)
         with np.errstate(divide="ignore", invalid="ignore"):
             taper = _lag_term(G, S_f1 / n_seg / S_ff, S_f2 / n_seg / S_ff,
                               2.0 * np.pi / (L * T), swept)
@@ -1022,6 +1032,10 @@ def _welch_estimate(
         coherence[on_sweep] = sweep["coherence"][on_sweep]
         dof[on_sweep] = sweep["dof"][on_sweep]
         n_eff[on_sweep] = sweep["dof"][on_sweep] / 2.0
+    # Student's t and normal quantiles, the functions scipy.stats calls; scipy.special costs
+    # ~0.3 s to import, so only an estimate imports it (issue 14).
+    from scipy import special
+
     q = 0.5 + confidence / 2.0
     level_of_t = special.stdtrit(dof, q) / special.ndtri(q)
     # The taper's lag bias (module docstring), where it exceeds the noise: added to the band.
@@ -1090,7 +1104,7 @@ def _smoothed_spectra(
     F, X = shared(series, ("whole_record",), lambda: (
         np.fft.fft(series.force_N), np.fft.fft(series.position_m - series.position_m.mean())))
     if align == "zoh":
-        F = F * zoh_response(w, T)
+        F = shared(series, ("whole_record_zoh",), lambda: F * zoh_response(w, T))
     M = X if motion == "position" else 1j * w * X
     mask = np.ones(n)
     mask[0] = 0.0  # DC: offset and drift, not dynamics

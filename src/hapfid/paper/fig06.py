@@ -23,7 +23,7 @@ import pandas as pd
 
 from ..characterize import DEFAULT_TOL, MBKFit, ade, characterization_grid, fit_mbk
 from ..plots.bode import Curve, Mark, bode_effective_figure
-from ..plots.labels import column_header, format_number, format_quantity
+from ..plots.labels import column_header, format_number, format_quantity, lay_out
 from ..scene import Scene
 from ..theory import closed_loop_impedance, effective_impedances, impedance_function
 
@@ -147,7 +147,7 @@ def fig06_figure(
     old.remove()
     key = fig.legend(handles, names, loc="lower center", bbox_to_anchor=(0.5, 0.0),
                      ncol=ncol, frameon=False, title=title, title_fontsize=6)
-    fig.canvas.draw()
+    lay_out(fig)
     key_height = key.get_window_extent().height / fig.bbox.height
     table_height = 0.14
     bottom = key_height + table_height + 0.04

@@ -237,7 +237,7 @@ def _draw_marks(axes: np.ndarray, marks: Sequence[Mark]) -> None:
     if not shown:
         return
     fig = axes[0, 0].figure
-    fig.canvas.draw()  # the axes' extent, to measure the labels against
+    labels.lay_out(fig)  # the axes' extent, to measure the labels against
     for top in axes[0]:
         box = top.get_window_extent()
         scale = 72.0 / fig.dpi  # display pixels -> points

@@ -43,6 +43,7 @@ __all__ = [
     "format_number",
     "format_quantity",
     "footnote",
+    "lay_out",
     "number_formatter",
     "place_legend",
     "sign_runs",
@@ -438,6 +439,24 @@ def fit_text(text: str, width_pt: float, fontsize: float) -> str:
 
 # ---------------------------------------------------------------- legend placement
 
+def lay_out(fig: Any) -> None:
+    """Place ``fig``'s axes where its next draw will, without drawing anything.
+
+    Runs the figure's layout engine (if any) with the canvas's renderer, as a draw does first,
+    so that positions, limits and text extents can be measured; the rendering a full
+    ``fig.canvas.draw()`` would add costs about a third of a second per figure and is thrown
+    away (issue 14).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure.
+    """
+    engine = fig.get_layout_engine()
+    if engine is not None:
+        engine.execute(fig)
+
+
 _CORNERS = ("upper right", "upper left", "lower left", "lower right", "center right",
             "center left", "upper center", "lower center")
 
@@ -511,7 +530,7 @@ def place_legend(ax: Any, handles: Iterable[Any] | None = None,
     handles, labels = list(handles), list(labels)
     fig = ax.figure
     renderer = fig.canvas.get_renderer()
-    fig.canvas.draw()  # final limits and layout before measuring
+    lay_out(fig)  # final layout before measuring
     points = _data_points(ax)
     for loc in _CORNERS:
         legend = ax.legend(handles, labels, loc=loc, **kwargs)

@@ -35,6 +35,8 @@ rule atlas_chunk:
     log:
         out("logs/atlas/paper_display_chunk{atlas_chunk}.log"),
     threads: 2
+    # A two-thread job waits for both cores: first, when both are free, not last and alone.
+    priority: 3
     conda:
         "../envs/hapfid.yaml"
     script:

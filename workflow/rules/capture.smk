@@ -41,6 +41,8 @@ for _entry in config["capture"]["scenes"]:
             [f for files in CAPTURE_JOBS[_key].values() for f in files],
         params:
             runs=CAPTURE_JOBS[_key],
+        # first: every estimate waits for its captures
+        priority: 1
         log:
             out(f"logs/capture/{_key}.log"),
         conda:

@@ -15,9 +15,12 @@ WORKFLOW_FILES = ("Snakefile", "workflow", "scripts", "config", "profiles")
 
 
 def deep_merge(base: dict, over: dict) -> dict:
-    """``over`` merged into ``base``, nested mappings key by key."""
+    """``over`` merged into ``base``, nested mappings key by key; a ``None`` removes the key."""
     out = dict(base)
     for key, value in over.items():
+        if value is None:
+            out.pop(key, None)
+            continue
         both = isinstance(value, dict) and isinstance(out.get(key), dict)
         out[key] = deep_merge(out[key], value) if both else value
     return out

@@ -103,12 +103,16 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true",
                         help="the tests' small config (tests/data/e2e_overrides.yaml)")
     parser.add_argument("--repeat", type=int, default=3, help="runs per no-op median")
-    parser.add_argument("--out", type=Path, default=ROOT / "results/benchmarks/pipeline.csv")
+    parser.add_argument("--out", type=Path, default=None,
+                        help="CSV to write (default results/benchmarks/pipeline.csv, "
+                             "pipeline_quick.csv with --quick)")
     parser.add_argument("--tree", type=Path, default=ROOT,
                         help="workflow tree to measure (e.g. an older checkout: before/after)")
     parser.add_argument("--keep", type=Path, default=None,
                         help="copy the cold run's results/ and data/ here (to compare releases)")
     args = parser.parse_args(argv)
+    if args.out is None:
+        args.out = ROOT / "results/benchmarks" / f"pipeline{'_quick' if args.quick else ''}.csv"
     import yaml
 
     overrides = (yaml.safe_load((ROOT / "tests/data/e2e_overrides.yaml").read_text())

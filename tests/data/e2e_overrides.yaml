@@ -1,8 +1,15 @@
-# Deep-merged over config/config.yaml by tests/test_workflow_e2e.py: the real workflow on a small
-# config. Each stage shrinks its own section here (fewer points, shorter captures, fewer seeds).
+# Deep-merged over config/config.yaml (benchmarks._common.deep_merge; null removes a key) for the
+# tests' shared workflow run: the real workflow on a small config. Each stage shrinks its own
+# section here (fewer points, shorter captures, fewer seeds).
 release: e2e
 theory:
   n_points: 200
+  # Every rule runs, not every figure (a null removes a key): the theory figures kept draw a
+  # spring, a filtered damper-spring, the marks and the hybrid model; the delay variants of
+  # Figs. 4 and 5 would add ~3 CPU-s each and no path.
+  figures:
+    fig04b_damper_delay: null
+    fig05b_spring_damper_delay: null
 sweeps:
   spring_damper_delay_grid:
     grid:

@@ -22,9 +22,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import pandas as pd
-import statsmodels.api as sm
-from scipy import optimize, stats
-from statsmodels.stats.anova import AnovaRM
 
 from ..exceptions import StatisticsError
 
@@ -170,6 +167,11 @@ def rm_anova(
         raise StatisticsError(
             f"unbalanced design: no {value} for {shown}; every {subject} needs every {within}"
         )
+    # statsmodels and scipy.stats take ~1.5 s to import: only the functions that use them do
+    # (a job reading trials needs neither; issue 14)
+    from scipy import stats
+    from statsmodels.stats.anova import AnovaRM
+
     frame = data[[subject, within, value]].astype({within: str})
     table = AnovaRM(frame, value, subject, within=[within], aggregate_func="mean").fit()
     row = table.anova_table.iloc[0]
@@ -252,6 +254,8 @@ def fit_linear(
         ``r2`` is NaN when ``y`` is constant.
 
     """
+    import statsmodels.api as sm
+
     x, y = _points(x, y, 3)
     res = sm.OLS(y, sm.add_constant(x)).fit()
     ci = res.conf_int(alpha=1.0 - confidence)
@@ -323,6 +327,8 @@ def fit_sigmoid(
         Too few points or distinct x, or the fit does not converge.
 
     """
+    from scipy import optimize, stats
+
     x, y = _points(x, y, 5)
     levels = np.unique(x)
     if levels.size < 3:
@@ -356,6 +362,8 @@ def fit_sigmoid(
 
 
 def _curve_fit(x: np.ndarray, y: np.ndarray, p0: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
+    from scipy import optimize
+
     try:
         with warnings.catch_warnings():
             # 10**large overflows to inf while the optimizer probes, and a singular covariance

@@ -3,6 +3,6 @@
 cores: 2
 printshellcmds: true
 rerun-incomplete: true
-# Snakemake's default ILP scheduler runs the CBC solver each time it picks jobs: ~600 solves,
-# ~18 CPU-s of a cold run on 2 cores. The greedy one picks in microseconds (issue 14).
+# Snakemake's default ILP scheduler runs the CBC solver each time it picks jobs,
+# each a process (596 in one cold run). The greedy one needs no solver (decision 0141).
 scheduler: greedy

@@ -177,7 +177,7 @@ def _end_job() -> None:
     """End a rule script's process once its outputs are written, skipping the teardown.
 
     Tearing down an interpreter that holds numpy, scipy, pandas and matplotlib costs about
-    0.2 CPU-s, in every job (issue 14). Every output is closed by then (files are written in
+    0.2 CPU-s, in every job (decision 0141). Every output is closed by then (files are written in
     ``with`` blocks or by libraries that close them); what is still buffered is the log and
     the console, flushed here. Only the script's own process ends: ``main`` must be the
     ``__main__`` module's function, so a caller running :func:`run` in its process is left

@@ -108,10 +108,10 @@ rule estimator_choices:
         condition=SEC61_CONDITION,
         window_points=EST["frequency"]["window_points"],
         low_fraction=EST["low_fraction"],
-    # The longest job of a cold run (~25 CPU-s): started first and on one core of two, beside
-    # the one-core jobs, instead of last and alone (a two-thread job waits for both cores);
-    # on a larger machine it estimates its runs in threads (the table is the same).
-    threads: max(1, workflow.cores // 4)
+    # The longest job of a cold run (~25 CPU-s): started first and on one core, beside the
+    # one-core jobs, instead of last and alone (a two-thread job waits for both cores). A
+    # larger machine's profile may give it threads (`set-threads`); the table is the same.
+    threads: 1
     priority: 2
     log:
         out("logs/sec61_estimator_choices.log"),

@@ -3,13 +3,13 @@ synthetic participants, and a bad file stops the run with a message naming file,
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 from pathlib import Path
 
 import pandas as pd
 import pytest
-from conftest import run_snakemake
+import yaml
+from conftest import ROOT, copy_workflow, run_snakemake
 from perception_support import model, theory
 
 from hapfid.paper.fig08_layers import read_layer, write_layer
@@ -28,23 +28,20 @@ def snakemake(work: Path, *args: str) -> subprocess.CompletedProcess:
 
 
 @pytest.fixture(scope="module")
-def work(workflow_tree) -> Path:
-    """The shared workflow tree, with a release of its own (results/perc/) for these rules.
+def work(tmp_path_factory) -> Path:
+    """A copy of the tree of its own (the tests' small config), release ``perc``.
 
-    The trial files this test writes are removed afterwards, so that the shared run's
-    synthetic-participant outputs stay up to date for the other workflow tests.
+    Its own, not the shared run's: it needs none of that run's outputs, so it runs on any
+    worker while the shared run is being built, and leaves nothing behind for the others.
     """
-    work = workflow_tree
+    overrides = yaml.safe_load((ROOT / "tests" / "data" / "e2e_overrides.yaml").read_text())
+    work = copy_workflow(tmp_path_factory.mktemp("perception"), overrides)
     # Stand-in theory layers, written after the scenes so the theory rule has nothing to redo:
     # the perception rules are what this test runs.
     for panel, rows in theory().groupby("panel"):
         write_layer(rows, work / f"results/perc/fig08/fig08{panel}_theory.parquet",
                     {"rule": "test"})
-    yield work
-    for path in (work / "data" / "perception").iterdir():
-        if path.name != ".gitkeep":
-            path.unlink()
-    shutil.rmtree(work / "results" / "perc")
+    return work
 
 
 def test_trial_files_replace_synthetic_participants(work):

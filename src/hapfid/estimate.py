@@ -1033,7 +1033,7 @@ def _welch_estimate(
         dof[on_sweep] = sweep["dof"][on_sweep]
         n_eff[on_sweep] = sweep["dof"][on_sweep] / 2.0
     # Student's t and normal quantiles, the functions scipy.stats calls; scipy.special costs
-    # ~0.3 s to import, so only an estimate imports it (issue 14).
+    # ~0.3 s to import, so only an estimate imports it (decision 0141).
     from scipy import special
 
     q = 0.5 + confidence / 2.0

@@ -168,7 +168,7 @@ def rm_anova(
             f"unbalanced design: no {value} for {shown}; every {subject} needs every {within}"
         )
     # statsmodels and scipy.stats take ~1.5 s to import: only the functions that use them do
-    # (a job reading trials needs neither; issue 14)
+    # (a job reading trials needs neither; decision 0141)
     from scipy import stats
     from statsmodels.stats.anova import AnovaRM
 

@@ -445,7 +445,7 @@ def lay_out(fig: Any) -> None:
     Runs the figure's layout engine (if any) with the canvas's renderer, as a draw does first,
     so that positions, limits and text extents can be measured; the rendering a full
     ``fig.canvas.draw()`` would add costs about a third of a second per figure and is thrown
-    away (issue 14).
+    away (decision 0141).
 
     Parameters
     ----------

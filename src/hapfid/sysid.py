@@ -240,7 +240,7 @@ def identify_mbk(
     force = series.force_N
     if align == "zoh":
         force = np.concatenate([force[:1], 0.5 * (force[1:] + force[:-1])])
-    from scipy import signal  # ~0.6 s to import (it pulls scipy.stats): only when fitting (decision 0141)
+    from scipy import signal  # 0.55 s to import: only when fitting (decision 0141)
 
     sos = signal.butter(filter_order, cutoff_hz, fs=1.0 / T, output="sos")
     f = signal.sosfiltfilt(sos, force)

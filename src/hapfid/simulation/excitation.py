@@ -58,7 +58,7 @@ def excitation_force(
     if kind == "white_noise":
         f = rng.standard_normal(n_samples)
         if band_limited:
-            from scipy import signal  # ~0.6 s to import: only where used (decision 0141)
+            from scipy import signal  # 0.55 s to import: only where used (decision 0141)
 
             sos = signal.butter(4, spec["f_stop_hz"], fs=1.0 / sample_period_s, output="sos")
             f = signal.sosfiltfilt(sos, f)

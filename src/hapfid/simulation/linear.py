@@ -90,7 +90,7 @@ def run_linear(
         Sensor-stage disturbance (position noise) in m per sample, or None.
 
     """
-    from scipy import signal  # ~0.6 s to import (it pulls scipy.stats): only when run (decision 0141)
+    from scipy import signal  # 0.55 s to import: only when run (decision 0141)
 
     x = signal.lfilter(poly.num_f, poly.den, force)
     if disturbance is not None:

@@ -238,3 +238,17 @@ def workflow_tree(tmp_path_factory) -> Path:
     run = run_snakemake(tree, "--quiet", "rules", timeout=1800)
     assert run.returncode == 0, run.stdout[-3000:] + run.stderr[-3000:]
     return tree
+
+
+@pytest.fixture(scope="session")
+def report(workflow_tree) -> Path:
+    """The shared run's Snakemake report (``report.html`` in its tree), built once per session.
+
+    The report's own tests (self-contained, embedded figures, captions, the page in a browser)
+    read the same file.
+    """
+    path = workflow_tree / "report.html"
+    if not path.exists():
+        run = run_snakemake(workflow_tree, "--report", str(path))
+        assert run.returncode == 0, run.stderr[-3000:]
+    return path

@@ -1,8 +1,9 @@
 """The Snakemake report as a reader sees it: figures visible offline, captions, landing page.
 
-Slow tier: built from the session's shared workflow run (tests/conftest.py). The HTML checks
-always run; the rendering checks need Debian's ``chromium`` (headless) and the LaTeX checks
-``pdflatex``, each skipped with its reason where it is not installed (decision 0077).
+Slow tier: the report of the session's shared workflow run (``report`` in tests/conftest.py,
+built once for these tests and the end-to-end one). The HTML checks always run; the rendering
+checks need Debian's ``chromium`` (headless) and the LaTeX checks ``pdflatex``, each skipped
+with its reason where it is not installed (decision 0077).
 """
 
 from __future__ import annotations
@@ -15,7 +16,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import SNAKEMAKE
 
 from hapfid.tables import LATEX_PACKAGES
 
@@ -23,16 +23,6 @@ pytestmark = pytest.mark.slow
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 PDFLATEX = shutil.which("pdflatex")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-
-
-@pytest.fixture(scope="module")
-def report(workflow_tree) -> Path:
-    path = workflow_tree / "report_browser.html"
-    if not path.exists():
-        run = subprocess.run([str(SNAKEMAKE), "--report", str(path)], cwd=workflow_tree,
-                             capture_output=True, text=True, timeout=600)
-        assert run.returncode == 0, run.stderr[-3000:]
-    return path
 
 
 def _scene_of(tree: Path, figure: str) -> dict:
@@ -78,11 +68,14 @@ window.addEventListener("load", function () {
 </script>"""
 
 
-def _chromium(*args: str) -> subprocess.CompletedProcess:
+def _chromium(page: Path, shot: Path) -> str:
+    """Open ``page`` headless once: its screenshot into ``shot``, its rendered DOM returned."""
     flags = ["--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
              "--virtual-time-budget=15000", "--window-size=1400,1300"]
-    return subprocess.run([CHROMIUM, *flags, *args], capture_output=True, text=True,
-                          timeout=180)
+    run = subprocess.run([CHROMIUM, *flags, f"--screenshot={shot}", "--dump-dom", page.as_uri()],
+                         capture_output=True, text=True, timeout=180)
+    assert shot.exists(), run.stderr[-2000:]
+    return run.stdout
 
 
 def _drawn(image, box) -> bool:
@@ -104,12 +97,10 @@ def _drawn(image, box) -> bool:
 def test_the_report_renders_in_a_headless_browser(report, tmp_path):
     from PIL import Image
 
-    dom = _chromium("--dump-dom", report.as_uri()).stdout
+    shot = tmp_path / "landing.png"
+    dom = _chromium(report, shot)
     assert "How the workflow runs" in dom  # the landing page, rendered by the report's app
     assert "Rendered dynamics (sections 2-4)" in dom
-    shot = tmp_path / "landing.png"
-    run = _chromium(f"--screenshot={shot}", report.as_uri())
-    assert shot.exists(), run.stderr[-2000:]
     low, high = Image.open(shot).convert("L").getextrema()
     assert high - low > 100  # not a blank page
     # A figure as a reader opens it: its PNG drawn in the content pane, its caption beside it.
@@ -118,12 +109,11 @@ def test_the_report_renders_in_a_headless_browser(report, tmp_path):
     end = html.rfind("</body>")
     page.write_text(html[:end] + _OPEN_RESULT % "fig04a_damper_cutoff.png" + html[end:])
     shot = tmp_path / "figure.png"
-    _chromium(f"--screenshot={shot}", page.as_uri())
+    dom = _chromium(page, shot)
     image = Image.open(shot)
     width, height = image.size
     # the content pane (right of the caption pane) shows the figure
     assert _drawn(image, (int(0.62 * width), int(0.2 * height), width, int(0.8 * height)))
-    dom = _chromium("--dump-dom", page.as_uri()).stdout
     assert "Claim tested" in dom and "fig04a_damper_cutoff.png" in dom
 
 

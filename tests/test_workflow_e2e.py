@@ -72,18 +72,30 @@ def test_second_run_does_no_work(workdir):
 def test_figures_are_byte_reproducible(workdir):
     target = results(workdir) / "fig05a_spring_damper_cutoff.png"
     files = (target, target.with_suffix(".pdf"))
+    sidecar = target.with_suffix("").with_suffix(".prov.json")
+
+    def code() -> dict:
+        return json.loads(sidecar.read_text())["code"]
 
     def rebuild() -> dict:
         # the release is finished: rebuilding on purpose needs force_release
+        before = [p.stat().st_mtime_ns for p in files]
         run = subprocess.run([*SNAKEMAKE, str(target.relative_to(workdir)), "--cores", "1",
                               "--config", "force_release=True", "--forcerun", "theory_figure"],
                              cwd=workdir, capture_output=True, text=True, timeout=300)
         assert run.returncode == 0, run.stderr[-2000:]
+        # written again, not kept
+        assert all(p.stat().st_mtime_ns != t for p, t in zip(files, before, strict=True))
         return {p: file_sha256(p) for p in files}
 
-    # Two rebuilds back to back: the shared run was made minutes earlier, and the figures embed
-    # the git commit of the library, which moves when anyone commits in between.
-    assert rebuild() == rebuild()
+    # The shared run's files (2 cores, beside other jobs) against a rebuild on 1 core. The
+    # figures embed the library's git commit: if someone committed since the shared run, two
+    # rebuilds back to back are compared instead.
+    built, commit = {p: file_sha256(p) for p in files}, code()
+    rebuilt = rebuild()
+    if code() != commit:
+        built, rebuilt = rebuilt, rebuild()
+    assert rebuilt == built
     assert (results(workdir) / "MANIFEST").is_file()  # sealed again after the forced runs
 
 
@@ -112,11 +124,7 @@ def test_a_finished_release_is_not_silently_overwritten(workdir):
         config.write_text(original)
 
 
-def test_report_builds_self_contained(workdir):
-    report = workdir / "report.html"
-    run = subprocess.run([*SNAKEMAKE, "--report", str(report)], cwd=workdir,
-                         capture_output=True, text=True, timeout=600)
-    assert run.returncode == 0, run.stderr[-3000:]
+def test_report_builds_self_contained(report):
     html = report.read_text(errors="replace")
     assert report.stat().st_size > 100_000
     for name in ("fig03_spring", "fig01b_block_diagram", "spring_damper_delay_grid_summary"):

@@ -11,6 +11,7 @@ import pytest
 from conftest import ROOT
 
 import hapfid
+from hapfid import atlas as atlas_module
 from hapfid.atlas import accuracy_atlas, atlas_scene, design_limits, join_atlas, parse_range
 from hapfid.characterize import SolverFallbackWarning, characterization_grid, fit_mbk
 from hapfid.theory import closed_loop_impedance
@@ -157,15 +158,24 @@ def test_chunks_concatenate_to_the_map(scene):
         join_atlas([*parts[:2], other, *parts[3:]])
 
 
-def test_two_worker_processes_give_the_same_map(scene):
-    # 1000 points: the size from which the fits are split over processes.
+@pytest.mark.parametrize("workers", [2, 3])
+def test_the_map_does_not_depend_on_the_number_of_processes(scene, monkeypatch, workers):
+    # A Newton batch's last bits depend on the other points in it, so the map is cut into
+    # blocks by size alone (decision 0142): 1000 points in blocks of at most 400 are three
+    # blocks, fitted in this process, in two processes or in three, with the same bits.
+    monkeypatch.setattr(atlas_module, "BLOCK_POINTS", 400)
     kwargs = dict(band_rad_s=BAND, n_points=60)
     grid = (np.geomspace(10, 300, 40), np.linspace(0.5, 3.0, 25))
     one = accuracy_atlas(scene, *grid, workers=1, **kwargs)
-    two = accuracy_atlas(scene, *grid, workers=2, **kwargs)
-    cols = ["K_fit_N_per_m", "B_fit_Ns_per_m", "M_fit_kg", "ade"]
-    np.testing.assert_array_equal(one[cols].to_numpy(), two[cols].to_numpy())
-    assert (one["solver"] == two["solver"]).all()
-    # The certificate's value at rounding level depends on which scenes share a batch (the
-    # dual is corrected per batch of uncertified scenes); the points do not.
-    np.testing.assert_allclose(one["ade_gap"], two["ade_gap"], rtol=0, atol=1e-13)
+    many = accuracy_atlas(scene, *grid, workers=workers, **kwargs)
+    assert one.drop(columns="solver").equals(many.drop(columns="solver"))
+    assert (one["solver"] == many["solver"]).all()
+
+
+def test_blocks_depend_on_the_map_size_alone():
+    # the paper display's 3060 points per delay: two blocks of 1530, the release's split
+    blocks = atlas_module._blocks(3060)
+    assert [b.size for b in blocks] == [1530, 1530]
+    assert np.array_equal(np.concatenate(blocks), np.arange(3060))
+    assert len(atlas_module._blocks(atlas_module.BLOCK_POINTS)) == 1
+    assert len(atlas_module._blocks(atlas_module.BLOCK_POINTS + 1)) == 2

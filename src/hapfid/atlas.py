@@ -11,9 +11,11 @@ Two facts make a 100 x 100 map cheap:
 * the closed-loop impedance is affine in the virtual environment, ``Z = Z0 + K Z_K + B Z_B``
   (the environment enters the loop linearly; checked at run time against a direct evaluation
   at a grid corner, else every point is evaluated on its own);
-* the fits of all points are one batch of the certified Newton solver
-  (:func:`hapfid.characterize.fast.solve_batch`, decision 0070); points it does not certify
-  are refitted by cvxpy.
+* the fits are batches of the certified Newton solver
+  (:func:`hapfid.characterize.fast.solve_batch`, decision 0070), of at most
+  :data:`BLOCK_POINTS` points each and cut by that size alone, so that the map does not depend
+  on the number of processes (decision 0142); points it does not certify are refitted by
+  cvxpy.
 
 Stability comes from :func:`hapfid.theory.stability.max_pole_modulus` (batched over K, B).
 Decisions: docs/decisions/0080-0081.
@@ -33,10 +35,14 @@ from .exceptions import CharacterizationError, SceneError
 from .scene import Scene
 
 __all__ = [
-    "ATLAS_GAP_ATOL", "KNOBS", "accuracy_atlas", "atlas_scene", "design_limits",
+    "ATLAS_GAP_ATOL", "BLOCK_POINTS", "KNOBS", "accuracy_atlas", "atlas_scene", "design_limits",
     "format_design", "join_atlas", "parse_range",
 ]
 
+#: Points fitted together in one Newton batch. A batch's results depend, in their last bits, on
+#: the other points in it, so the map is cut into blocks by this size alone, never by the number
+#: of processes: the same map on 1, 2 or 8 of them (decision 0142).
+BLOCK_POINTS = 2000
 #: Certificate of an atlas point: gap <= 1e-10 ade + ATLAS_GAP_ATOL * (zero model's ADE); the
 #: fit_mbk default is 1e-13 (decision 0081: near-exact points sit at a ~1e-14 gap floor).
 ATLAS_GAP_ATOL = 1e-11
@@ -177,21 +183,35 @@ def _fit_points(Z: np.ndarray, omega: np.ndarray, weight: Weight,
     return params, ade, gap, certified, solver, int(todo.size)
 
 
+def _blocks(n: int) -> list[np.ndarray]:
+    """Indices of the Newton batches of an ``n``-point map (decision 0142).
+
+    ``ceil(n / BLOCK_POINTS)`` even, contiguous blocks: a map of 3060 points fits as two of 1530.
+    """
+    return np.array_split(np.arange(n), max(1, -(-n // BLOCK_POINTS)))
+
+
 def _fit_all(Z: np.ndarray, omega: np.ndarray, weight: Weight,
              band_rad_s: tuple[float, float], workers: int, parts=None, Ks=None, Bs=None):
-    """:func:`_fit_points` over ``workers`` processes (one when the map is small)."""
-    if workers <= 1 or len(Z) < 1000 or callable(weight):
-        return _fit_points(Z, omega, weight, band_rad_s)
-    from concurrent.futures import ProcessPoolExecutor
+    """:func:`_fit_points` of each block (:func:`_blocks`), over up to ``workers`` processes."""
+    blocks = _blocks(len(Z))
+    if workers <= 1 or len(blocks) == 1 or callable(weight):  # a callable weight won't pickle
+        results = [_fit_points(Z[i], omega, weight, band_rad_s) for i in blocks]
+    else:
+        from concurrent.futures import ProcessPoolExecutor
 
-    split = np.array_split(np.arange(len(Z)), workers)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        if parts is not None:
-            jobs = [pool.submit(_fit_affine, parts, Ks[i], Bs[i], omega, weight, band_rad_s)
-                    for i in split]
-        else:
-            jobs = [pool.submit(_fit_points, Z[i], omega, weight, band_rad_s) for i in split]
-        results = [job.result() for job in jobs]
+        # Forked workers inherit what this process has loaded: one point fitted here first
+        # loads the compiled Newton kernels (~0.65 CPU-s) once, not once in every worker.
+        _fit_points(Z[:1], omega, weight, band_rad_s)
+        # affine rows give the same Z, bit for bit, built in the worker from three rows
+        with ProcessPoolExecutor(max_workers=min(workers, len(blocks))) as pool:
+            if parts is not None:
+                jobs = [pool.submit(_fit_affine, parts, Ks[i], Bs[i], omega, weight, band_rad_s)
+                        for i in blocks]
+            else:
+                jobs = [pool.submit(_fit_points, Z[i], omega, weight, band_rad_s)
+                        for i in blocks]
+            results = [job.result() for job in jobs]
     params, ade, gap, certified, solver, fallbacks = zip(*results, strict=True)
     return (np.concatenate(params), np.concatenate(ade), np.concatenate(gap),
             np.concatenate(certified), np.concatenate(solver), sum(fallbacks))
@@ -231,8 +251,8 @@ def accuracy_atlas(
         Design knobs swept around the grid (:data:`KNOBS`: ``delay_s``, ``cutoff_rad_s``,
         ``sample_period_s``); their Cartesian product, each with the whole K x B grid.
     workers : int, optional
-        Processes for the fits (default: the CPUs, at most 2; one for maps below 1000
-        points).
+        Processes for the fits (default: the CPUs, at most 2), one block of at most
+        :data:`BLOCK_POINTS` points each at a time; the map does not depend on it.
     chunk : (int, int), optional
         ``(i, n)``: only chunk ``i`` of ``n`` contiguous slices of the points in (knob
         setting, K, B) order (one cluster job each; the chunks concatenate to the map).

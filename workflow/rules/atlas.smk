@@ -34,8 +34,10 @@ rule atlas_chunk:
         chunks=ATLAS["chunks"],
     log:
         out("logs/atlas/paper_display_chunk{atlas_chunk}.log"),
-    threads: 2
-    # A two-thread job waits for both cores: first, when both are free, not last and alone.
+    # One process: at this map's 3060 points per delay a second one costs 2.7 CPU-s more for
+    # no gain in wall time (decision 0142). The map is the same for any count, so a larger
+    # machine's profile may raise it (`set-threads`).
+    threads: 1
     priority: 3
     conda:
         "../envs/hapfid.yaml"

@@ -2,13 +2,14 @@
 
 Comparing estimator choices on the same capture (method, ``motion``, ``align``: the sec. 6.1
 table) repeats the same transforms: every Welch choice takes the same segment FFTs, every
-smoothed choice the same whole-record FFTs. Inside ``with shared_spectra():`` the estimator
+smoothed choice the same whole-record FFTs, and the choices of one ``align`` (or one
+``motion``) the same force (or motion) terms. Inside ``with shared_spectra():`` the estimator
 keeps them, keyed by the capture's content (a BLAKE2 digest of its force and position) and by
 what was transformed, so an estimate is the same numbers, bit for bit, computed once. Outside
 such a block nothing is kept. The cache belongs to the block's thread (a context variable) and
-is dropped when the block ends: open one block per capture to bound its memory (about 70 MB
-for a 120 s capture at 1 kHz). A capture object is validated once per block, so it must not
-be changed inside one.
+is dropped when the block ends: open one block per capture to bound its memory (124 MB
+after the twelve choices of the sec. 6.1 table on a 120 s capture at 1 kHz). A capture object
+is validated once per block, so it must not be changed inside one.
 """
 
 from __future__ import annotations

@@ -115,6 +115,7 @@ Error band and trust
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -786,13 +787,7 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
     n_seg = 1 + (series.n - L) // step
     window = 0.5 - 0.5 * np.cos(2.0 * np.pi * np.arange(L) / L)  # periodic Hann (scipy's)
     w = 2.0 * np.pi * np.fft.rfftfreq(L, d=T)
-    S_ff = np.zeros(w.size)
-    S_mm = np.zeros(w.size)
-    S_mf = np.zeros(w.size, dtype=complex)
-    P_seg = np.zeros((n_seg, w.size))
-    Q_seg = np.zeros((n_seg, w.size), dtype=complex)
     zoh = zoh_response(w, T) if align == "zoh" else 1.0
-    F_seg = np.zeros((n_seg, w.size), dtype=complex)
     # Segments as strided views of the record (no index arrays), in chunks of ~2e6 samples.
     segments = {name: np.lib.stride_tricks.sliding_window_view(y, L)[::step][:n_seg]
                 for name, y in (("f", series.force_N), ("x", series.position_m))}
@@ -803,23 +798,53 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
         return [tuple(np.fft.rfft((y - y.mean(axis=1, keepdims=True)) * window, axis=1)
                       for y in (segments["f"][rows], segments["x"][rows])) for rows in chunks]
 
-    for rows, (F_raw, X) in zip(chunks, shared(series, ("welch_segments", L), tapered_ffts),
-                                strict=True):
-        F = F_raw * zoh
-        P_seg[rows] = np.abs(F) ** 2
-        F_seg[rows] = F
+    ffts = shared(series, ("welch_segments", L), tapered_ffts)
+
+    def force_terms() -> tuple[np.ndarray, ...]:
+        # the held force's segment spectra and powers: the same for either motion
+        F_seg = np.zeros((n_seg, w.size), dtype=complex)
+        P_seg = np.zeros((n_seg, w.size))
+        S_ff = np.zeros(w.size)
+        for rows, (F_raw, _) in zip(chunks, ffts, strict=True):
+            F_seg[rows] = F_raw * zoh
+            P_seg[rows] = np.abs(F_seg[rows]) ** 2
+            S_ff += P_seg[rows].sum(axis=0)
+        return F_seg, P_seg, S_ff / n_seg
+
+    def motion_power() -> np.ndarray:
+        S_mm = np.zeros(w.size)
+        for _, (_, X) in zip(chunks, ffts, strict=True):
+            M = X if motion == "position" else 1j * w * X
+            S_mm += (np.abs(M) ** 2).sum(axis=0)
+        return S_mm / n_seg
+
+    F_seg, P_seg, S_ff = shared(series, ("welch_force", L, align), force_terms)
+    S_mm = shared(series, ("welch_motion_power", L, motion), motion_power)
+    S_mf = np.zeros(w.size, dtype=complex)
+    Q_seg = np.zeros((n_seg, w.size), dtype=complex)
+    for rows, (_, X) in zip(chunks, ffts, strict=True):
         M = X if motion == "position" else 1j * w * X
-        S_ff += P_seg[rows].sum(axis=0)
-        S_mm += (np.abs(M) ** 2).sum(axis=0)
-        Q_seg[rows] = M * np.conj(F)
+        Q_seg[rows] = M * np.conj(F_seg[rows])
         S_mf += Q_seg[rows].sum(axis=0)
-    S_ff, S_mm, S_mf = S_ff / n_seg, S_mm / n_seg, S_mf / n_seg
+    S_mf = S_mf / n_seg
     # Equivalent independent averages of overlapped segments (Welch 1967). Plain sums, not
     # BLAS dot products: a threaded ddot costs ~10 ms per call on a busy machine.
     energy = float(np.sum(window * window))
     ks = np.arange(1, min(n_seg - 1, (L - 1) // step) + 1)
     rho = np.array([np.sum(window[: L - k * step] * window[k * step:]) / energy for k in ks])
     n_eff = n_seg / (1.0 + 2.0 * float(np.sum((1.0 - ks / n_seg) * rho**2)))
+
+    def sweep_share() -> np.ndarray:
+        # Where the force's power at w sits in few segments (a sweep), the taper's lag term is
+        # the same in every run and the residual does not hold it; for a stationary force it
+        # is as random as the noise and already in the residual. Participation ratio of the
+        # segments' power, smoothed over 2 DERIVATIVE_BINS + 1 bins: ~1 stationary, ~2 / K
+        # swept.
+        P_smooth = _box(P_seg, 2 * DERIVATIVE_BINS + 1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return (P_smooth.sum(axis=0) ** 2 / (n_seg * (P_smooth**2).sum(axis=0))) < SWEPT_SHARE
+
+    swept = shared(series, ("welch_swept", L, align), sweep_share)
     with np.errstate(divide="ignore", invalid="ignore"):
         G = S_mf / S_ff
         coherence = np.clip(np.abs(S_mf) ** 2 / (S_ff * S_mm), 0.0, 1.0)
@@ -830,13 +855,6 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
         curvature = np.zeros_like(G)
         curvature[1:-1] = G[2:] - 2.0 * G[1:-1] + G[:-2]
         bias = np.abs(curvature) / 6.0 / np.abs(G)
-        # Where the force's power at w sits in few segments (a sweep), the taper's lag term is
-        # the same in every run and the residual does not hold it; for a stationary force it
-        # is as random as the noise and already in the residual. Participation ratio of the
-        # segments' power, smoothed over 2 DERIVATIVE_BINS + 1 bins: ~1 stationary, ~2 / K
-        # swept.
-        P_smooth = _box(P_seg, 2 * DERIVATIVE_BINS + 1)
-        swept = (P_smooth.sum(axis=0) ** 2 / (n_seg * (P_smooth**2).sum(axis=0))) < SWEPT_SHARE
     taper = np.zeros(w.size)
     if np.any(swept):
         # The taper's first and second time derivatives (per s, per s^2): w x = h * (w f)
@@ -845,8 +863,6 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
         phase = 2.0 * np.pi * np.arange(L) / L
         d1 = (np.pi / (L * T)) * np.sin(phase)
         d2 = 2.0 * (np.pi / (L * T)) ** 2 * np.cos(phase)
-        S_f1 = np.zeros(w.size, dtype=complex)
-        S_f2 = np.zeros(w.size, dtype=complex)
 
         def derivative_ffts() -> list[tuple[np.ndarray, np.ndarray]]:
             out = []
@@ -856,11 +872,17 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
                 out.append((np.fft.rfft(f * d1, axis=1), np.fft.rfft(f * d2, axis=1)))
             return out
 
-        for rows, (F1, F2) in zip(chunks, shared(series, ("welch_taper_derivatives", L),
-                                                 derivative_ffts), strict=True):
-            F = np.conj(F_seg[rows])
-            S_f1 += (F1 * zoh * F).sum(axis=0)
-            S_f2 += (F2 * zoh * F).sum(axis=0)
+        def lag_sums() -> tuple[np.ndarray, np.ndarray]:
+            S_f1 = np.zeros(w.size, dtype=complex)
+            S_f2 = np.zeros(w.size, dtype=complex)
+            for rows, (F1, F2) in zip(chunks, shared(series, ("welch_taper_derivatives", L),
+                                                     derivative_ffts), strict=True):
+                F = np.conj(F_seg[rows])
+                S_f1 += (F1 * zoh * F).sum(axis=0)
+                S_f2 += (F2 * zoh * F).sum(axis=0)
+            return S_f1, S_f2
+
+        S_f1, S_f2 = shared(series, ("welch_lag_sums", L, align), lag_sums)
         with np.errstate(divide="ignore", invalid="ignore"):
             taper = _lag_term(G, S_f1 / n_seg / S_ff, S_f2 / n_seg / S_ff,
                               2.0 * np.pi / (L * T), swept)
@@ -1110,17 +1132,20 @@ def _smoothed_spectra(
     mask[0] = 0.0  # DC: offset and drift, not dynamics
     if not np.any(np.abs(M[1:]) > 0):
         raise EstimationError(f"{series.name}: position_m never moves; nothing to estimate")
-    smooth, smooth_sq, norm, s2w = shared(series, ("smoothing", L),
-                                          lambda: _smoothing(n, L, mask))
-    S_ff = shared(series, ("S_ff", L, align), lambda: smooth(mask * np.abs(F) ** 2).real / norm)
-    S_mm = shared(series, ("S_mm", L, motion), lambda: smooth(mask * np.abs(M) ** 2).real / norm)
-    S_mf = smooth(mask * M * np.conj(F)) / norm
+    K1, K2, norm, s2w = _smoothers(n, L)
+    # What is smoothed is the same for every window length: its DFT is computed once
+    power_f = shared(series, ("dft_power_f", align), lambda: np.fft.fft(mask * np.abs(F) ** 2))
+    power_m = shared(series, ("dft_power_m", motion), lambda: np.fft.fft(mask * np.abs(M) ** 2))
+    cross = shared(series, ("dft_cross", motion, align), lambda: np.fft.fft(mask * M * np.conj(F)))
+    S_ff = shared(series, ("S_ff", L, align), lambda: np.fft.ifft(power_f * K1).real / norm)
+    S_mm = shared(series, ("S_mm", L, motion), lambda: np.fft.ifft(power_m * K1).real / norm)
+    S_mf = np.fft.ifft(cross * K1) / norm
     with np.errstate(divide="ignore", invalid="ignore"):
         coherence = np.clip(np.abs(S_mf) ** 2 / (S_ff * S_mm), 0.0, 1.0)
         if method == "h1":
             G = S_mf / S_ff
             F_sq = shared(series, ("S_ff_sq", L, align),
-                          lambda: smooth_sq(mask * np.abs(F) ** 2).real)
+                          lambda: np.fft.ifft(power_f * K2).real)
             var_G = S_mm * (1.0 - coherence) / (1.0 - s2w) * F_sq
             var_G = var_G / (norm**2 * S_ff**2)
             H = 1.0 / G  # F / M
@@ -1132,8 +1157,9 @@ def _smoothed_spectra(
                     f"{series.name}: the motion spectrum is exactly zero at some bin, so the "
                     "raw ratio is infinite there; use method='h1'"
                 )
-            H = smooth(R) / norm
-            scatter = (smooth(mask * np.abs(R) ** 2).real / norm - np.abs(H) ** 2) / (1.0 - s2w)
+            H = np.fft.ifft(np.fft.fft(R) * K1) / norm
+            scatter = (np.fft.ifft(np.fft.fft(mask * np.abs(R) ** 2) * K1).real / norm
+                       - np.abs(H) ** 2) / (1.0 - s2w)
             rel = np.sqrt(np.maximum(scatter, 0.0) * s2w) / np.abs(H)
         Z = H / (1j * w) if motion == "position" else H
     keep = slice(1, (n + 1) // 2)  # positive frequencies below Nyquist
@@ -1149,30 +1175,29 @@ def _smoothed_spectra(
     }
 
 
-def _smoothing(n: int, L: int, mask: np.ndarray):
-    """The smoothers, the smoothed mask (the weights' sum) and the squared weights' sum."""
-    smooth, smooth_sq = _hamming_smoothers(n, L)
-    norm = smooth(mask).real
-    s2w = smooth_sq(mask).real / norm**2  # sum of squared normalized weights, per bin
-    return smooth, smooth_sq, norm, s2w
+@functools.lru_cache(maxsize=4)
+def _smoothers(n: int, L: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Circular smoothing over the n DFT bins by a centred Hamming window of L bins.
 
-
-def _hamming_smoothers(n: int, L: int):
-    """Circular smoothing over DFT bins by a centred Hamming window (and by its square)."""
+    Returns the DFTs of the window and of its square (``ifft(fft(x) * K1)`` smooths ``x``),
+    the smoothed mask (the weights' sum per bin, DC left out) and the sum of the squared
+    normalized weights per bin. They are the same for every capture of ``n`` samples, so the
+    last four ``(n, L)`` are kept, read-only (about 6 MB each at 120 000 samples).
+    """
     window = np.hamming(L)
     half = L // 2
     kernel = np.zeros(n)
     kernel[: half + 1] = window[half:]
     kernel[n - half :] = window[:half]
     K1, K2 = np.fft.fft(kernel), np.fft.fft(kernel**2)
-
-    def smooth(x: np.ndarray) -> np.ndarray:
-        return np.fft.ifft(np.fft.fft(x) * K1)
-
-    def smooth_sq(x: np.ndarray) -> np.ndarray:
-        return np.fft.ifft(np.fft.fft(x) * K2)
-
-    return smooth, smooth_sq
+    mask = np.ones(n)
+    mask[0] = 0.0
+    norm = np.fft.ifft(np.fft.fft(mask) * K1).real
+    s2w = np.fft.ifft(np.fft.fft(mask) * K2).real / norm**2
+    out = (K1, K2, norm, s2w)
+    for a in out:
+        a.flags.writeable = False
+    return out
 
 
 def _on_grid(spectra: dict[str, Any], omega: np.ndarray | None) -> tuple[np.ndarray, dict]:

@@ -31,7 +31,7 @@ import pandas as pd
 
 from ..capture.logs import read_capture
 from ..characterize import characterize_scene
-from ..estimate import EstimationError, estimate_impedance, zoh_response
+from ..estimate import EstimationError, estimate_impedance, shared_spectra, zoh_response
 from ..scene import Scene
 from ..theory import closed_loop_impedance, effective_impedances
 from ..theory.closed_forms import stiffness_bandwidth
@@ -86,45 +86,53 @@ def estimation_accuracy(
     ws = stiffness_bandwidth(scene)
     es_band = grid <= 0.5 * ws
     ed_band = grid <= low_fraction * ws
+    options = {method: dict(settings, window_points=200) if method == "paper" else settings
+               for method in methods}
+    # (ES error, ED error, trusted fraction) per (method, length), over the runs that give one;
+    # the methods of one run and length share its transforms (bit for bit the same numbers)
+    metrics: dict[tuple[str, float], list[tuple[float, float, float]]] = {
+        (method, length): [] for method in methods for length in lengths_s}
+    for length in lengths_s:
+        n = int(round(length / T))
+        for frame in data:
+            if len(frame) < n:
+                raise ValueError(
+                    f"{scene.name}: a capture has {len(frame) * T:g} s, shorter than the "
+                    f"{length:g} s asked for; shorten accuracy.lengths_s"
+                )
+            head = frame.iloc[:n]
+            with shared_spectra():
+                for method in methods:
+                    try:
+                        r = estimate_impedance(head, method=method, omega=grid, band_rad_s=band,
+                                               **options[method])
+                    except EstimationError:
+                        continue
+                    eff = r.effective()
+                    use_es, use_ed = r.trusted & es_band, r.trusted & ed_band
+                    if not (use_es.any() and use_ed.any()):
+                        continue
+                    rel = eff.ES[use_es] / truth.ES[use_es] - 1.0
+                    metrics[method, length].append((
+                        100 * float(np.sqrt(np.mean(rel**2))),
+                        100 * float(eff.ED[use_ed].mean() / truth.ED[use_ed].mean() - 1),
+                        float(r.trusted.mean()),
+                    ))
     rows = []
-    for method in methods:
-        kw = dict(settings)
-        if method == "paper":
-            kw["window_points"] = 200
-        for length in lengths_s:
-            n = int(round(length / T))
-            es_err, ed_err, trusted = [], [], []
-            for frame in data:
-                if len(frame) < n:
-                    raise ValueError(
-                        f"{scene.name}: a capture has {len(frame) * T:g} s, shorter than the "
-                        f"{length:g} s asked for; shorten accuracy.lengths_s"
-                    )
-                try:
-                    r = estimate_impedance(frame.iloc[:n], method=method, omega=grid,
-                                           band_rad_s=band, **kw)
-                except EstimationError:
-                    continue
-                eff = r.effective()
-                use_es, use_ed = r.trusted & es_band, r.trusted & ed_band
-                if not (use_es.any() and use_ed.any()):
-                    continue
-                rel = eff.ES[use_es] / truth.ES[use_es] - 1.0
-                es_err.append(100 * float(np.sqrt(np.mean(rel**2))))
-                ed_err.append(100 * float(eff.ED[use_ed].mean() / truth.ED[use_ed].mean() - 1))
-                trusted.append(float(r.trusted.mean()))
-            k = len(es_err)
-            rows.append(
-                {
-                    "method": method, "length_s": float(length), "runs": k,
-                    "ES_rms_err_pct": float(np.mean(es_err)) if k else math.nan,
-                    "ES_run_sd_pct": float(np.std(es_err, ddof=1)) if k > 1 else math.nan,
-                    "ED_err_pct": float(np.mean(ed_err)) if k else math.nan,
-                    "ED_run_sd_pct": float(np.std(ed_err, ddof=1)) if k > 1 else math.nan,
-                    "ED_abs_err_pct": float(np.mean(np.abs(ed_err))) if k else math.nan,
-                    "trusted_fraction": float(np.mean(trusted)) if k else math.nan,
-                }
-            )
+    for (method, length), values in metrics.items():
+        es_err, ed_err, trusted = ([v[i] for v in values] for i in range(3))
+        k = len(values)
+        rows.append(
+            {
+                "method": method, "length_s": float(length), "runs": k,
+                "ES_rms_err_pct": float(np.mean(es_err)) if k else math.nan,
+                "ES_run_sd_pct": float(np.std(es_err, ddof=1)) if k > 1 else math.nan,
+                "ED_err_pct": float(np.mean(ed_err)) if k else math.nan,
+                "ED_run_sd_pct": float(np.std(ed_err, ddof=1)) if k > 1 else math.nan,
+                "ED_abs_err_pct": float(np.mean(np.abs(ed_err))) if k else math.nan,
+                "trusted_fraction": float(np.mean(trusted)) if k else math.nan,
+            }
+        )
     return pd.DataFrame(rows)
 
 

@@ -4,6 +4,7 @@ each parse-time shortcut agrees with the library function it stands in for."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -22,7 +23,10 @@ try:
     main(["--list-rules", "--quiet"])
 except SystemExit:
     pass
+import os
+from hapfid.rulescript import JOB_ENVIRONMENT
 sys.__stdout__.write("MODULES " + json.dumps(sorted(sys.modules)) + "\\n")
+sys.__stdout__.write("ENV " + json.dumps({k: os.environ.get(k) for k in JOB_ENVIRONMENT}) + "\\n")
 """
 
 
@@ -30,13 +34,19 @@ def test_parsing_the_workflow_imports_nothing_heavy(tmp_path):
     for name in ("Snakefile", "workflow", "scripts", "config", "profiles"):
         src = ROOT / name
         (shutil.copytree if src.is_dir() else shutil.copy)(src, tmp_path / name)
+    from hapfid.rulescript import JOB_ENVIRONMENT
+
+    env = {k: v for k, v in os.environ.items() if k not in JOB_ENVIRONMENT}
     res = subprocess.run([sys.executable, "-c", PARSE], cwd=tmp_path, capture_output=True,
-                         text=True, timeout=120)
+                         text=True, timeout=120, env=env)
     line = next(x for x in res.stdout.splitlines() if x.startswith("MODULES "))
     modules = set(json.loads(line.removeprefix("MODULES ")))
     assert "capture_all" in res.stdout, res.stderr[-3000:]
     loaded = sorted(h for h in HEAVY if h in modules)
     assert not loaded, f"parsing the Snakefile imported {loaded}"
+    # the jobs a run starts inherit the malloc settings of decision 0143
+    line = next(x for x in res.stdout.splitlines() if x.startswith("ENV "))
+    assert json.loads(line.removeprefix("ENV ")) == JOB_ENVIRONMENT
 
 
 def test_perception_panels_are_the_library_panels():

@@ -32,7 +32,17 @@ from typing import Any
 
 from .provenance import provenance_record
 
-__all__ = ["RuleScript", "output_stem", "run"]
+__all__ = ["JOB_ENVIRONMENT", "RuleScript", "output_stem", "run"]
+
+#: Environment for a rule script's process, set by the workflow for the jobs it starts
+#: (decision 0143). A job does numpy work on arrays of a few MB; glibc's malloc hands such
+#: blocks back to the kernel when they are freed and page-faults the next one in afresh (3 of
+#: the sec. 6.1 job's 21 CPU-s were system time). These keep freed blocks of up to 32 MB, and
+#: up to 256 MB in all, in the process's heap for reuse. Other C libraries ignore the names.
+JOB_ENVIRONMENT = {
+    "MALLOC_MMAP_THRESHOLD_": str(32 * 2**20),
+    "MALLOC_TRIM_THRESHOLD_": str(256 * 2**20),
+}
 
 
 def output_stem(path: str) -> str:

@@ -10,9 +10,11 @@
 #   script: ../../scripts/x.py, whose trailer is `run(main, snakemake)` (hapfid.rulescript):
 #           log redirected, rule.record() from the named input/params, rule.stem("pdf").
 import math
+import os
 import sys
 from importlib.metadata import version as _package_version
 
+from hapfid.rulescript import JOB_ENVIRONMENT
 from hapfid.validation import check_release_name
 
 # Snakemake (9.x) imports pandas (~0.25 s CPU) on every run that checks a job's params for a
@@ -33,6 +35,10 @@ try:
         )
 except ImportError:
     pass
+
+# glibc's malloc settings for the jobs, which inherit them (decision 0143); a user's own kept.
+for _name, _value in JOB_ENVIRONMENT.items():
+    os.environ.setdefault(_name, _value)
 
 RELEASE = check_release_name(config["release"] or _package_version("hapfid"))
 OUT = f"results/{RELEASE}"

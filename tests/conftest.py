@@ -32,12 +32,6 @@ import yaml  # noqa: E402
 from hypothesis import settings  # noqa: E402
 
 import hapfid  # noqa: E402
-from hapfid.rulescript import JOB_ENVIRONMENT  # noqa: E402
-
-# The jobs' malloc settings (decision 0143) for the processes the tests start: the xdist
-# workers (started after this), the background workflow and the docs site.
-for _name, _value in JOB_ENVIRONMENT.items():
-    os.environ.setdefault(_name, _value)
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))  # the benchmarks package: one workflow copy for tests and benchmarks

@@ -811,10 +811,11 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
             S_ff += P_seg[rows].sum(axis=0)
         return F_seg, P_seg, S_ff / n_seg
 
+    motions = [X if motion == "position" else 1j * w * X for _, X in ffts]
+
     def motion_power() -> np.ndarray:
         S_mm = np.zeros(w.size)
-        for _, (_, X) in zip(chunks, ffts, strict=True):
-            M = X if motion == "position" else 1j * w * X
+        for M in motions:
             S_mm += (np.abs(M) ** 2).sum(axis=0)
         return S_mm / n_seg
 
@@ -822,8 +823,7 @@ def _welch_level(series: Series, L: int, motion: Motion, align: Align) -> dict[s
     S_mm = shared(series, ("welch_motion_power", L, motion), motion_power)
     S_mf = np.zeros(w.size, dtype=complex)
     Q_seg = np.zeros((n_seg, w.size), dtype=complex)
-    for rows, (_, X) in zip(chunks, ffts, strict=True):
-        M = X if motion == "position" else 1j * w * X
+    for rows, M in zip(chunks, motions, strict=True):
         Q_seg[rows] = M * np.conj(F_seg[rows])
         S_mf += Q_seg[rows].sum(axis=0)
     S_mf = S_mf / n_seg

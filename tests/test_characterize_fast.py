@@ -79,12 +79,6 @@ HARD = [
     ({"K": 100.0, "B": 0.0, "b": 0.050000001, "delay_s": 0.0, "sampling": True}, (0.1, 1000.0)),
     ({"K": 1e6, "m": 1e-4, "b": 0.1}, (1e-3, 1e7)),
 ]
-# Hard cases at the certificate's edge, whose outcome depends on the iteration and the
-# certificate that produced it (measured, decision 0071 and 0120: band 1e-3..1e5 per decade,
-# numpy/longdouble 1.7e-12 -> fallback, compiled/double-double 2.3e-2 of the threshold ->
-# certified; near-zero at resonance per decade, 1.86x the threshold with either -> fallback):
-# either outcome must be correct and a fallback warned.
-BORDERLINE = {"band_1e-3_1e5-per_decade", "near_zero_at_resonance-per_decade"}
 HARD_IDS = ["K1e5_m10g", "K1e6_m0.1g", "cutoff_0p1hz", "delay_50ms", "band_1e-3_1e5",
             "near_zero_at_resonance", "K1e6_m0.1g_band_1e-3_1e7"]
 
@@ -99,21 +93,16 @@ def hard_impedance(kwargs, band):
 
 @pytest.mark.parametrize("weight", ["linear", "log", "per_decade"])
 @pytest.mark.parametrize(("kwargs", "band"), HARD, ids=HARD_IDS)
-def test_hard_cases_are_certified_and_agree_with_cvxpy(kwargs, band, weight, request):
+def test_hard_cases_are_certified_and_agree_with_cvxpy(kwargs, band, weight):
+    # Every hard case certifies, on either path and CPU dispatch (the README's test command
+    # reruns this under another one): the tolerance sits above the iterate's floor near a
+    # zero optimum (decision 0144), so no case is left to last-ulp rounding.
     Z, w = hard_impedance(kwargs, band)
-    case = request.node.callspec.id
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", SolverFallbackWarning)
-        new = fit_mbk(Z, w, weight, band)
-    if case in BORDERLINE and new.solver != SOLVER_NAME:
-        # At the certificate's rounding floor: a fallback is allowed, warned and recorded.
-        assert any(issubclass(c.category, SolverFallbackWarning) for c in caught)
-        assert new.solver == "CLARABEL" and new.attempts[0][0].startswith(SOLVER_NAME)
-        return
+    new = fit_mbk(Z, w, weight, band)
     ref = reference(Z, w, weight, band)
     assert new.solver == SOLVER_NAME and new.status == "optimal"
-    assert new.ade - new.ade_lower_bound <= 1e-10 * new.ade + 1e-13 * _zero_model_ade(w, weight,
-                                                                                      band)
+    F = _zero_model_ade(w, weight, band)
+    assert new.ade - new.ade_lower_bound <= fast.GAP_RTOL * new.ade + fast.GAP_ATOL * F
     assert new.ade == pytest.approx(ade(new.impedance(w), Z, w, weight, band), rel=1e-12)
     assert_agree(new, ref, Z, w, band, weight)
 
@@ -149,12 +138,9 @@ def test_random_displays_agree_with_cvxpy(K, B, b, delay_ms, cutoff, weight):
     band = (0.1, 1000.0)
     Z, w = hard_impedance({"K": K, "B": B, "b": b, "delay_s": delay_ms * 1e-3,
                            "cutoff_rad_s": cutoff}, band)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", SolverFallbackWarning)
-        new = fit_mbk(Z, w, weight, band)
+    new = fit_mbk(Z, w, weight, band)
     if new.solver != SOLVER_NAME:  # not certified: the fallback is the reference itself
         assert new.attempts[0][0].startswith(SOLVER_NAME)
-        assert any(issubclass(c.category, SolverFallbackWarning) for c in caught)
         return
     assert_agree(new, reference(Z, w, weight, band), Z, w, band, weight)
 
@@ -198,7 +184,8 @@ def test_an_uncertified_fit_falls_back_to_cvxpy_and_says_so(monkeypatch):
 
     monkeypatch.setattr(fast, "_newton", no_newton)
     monkeypatch.setattr(fast, "_USE_COMPILED", False)
-    with pytest.warns(SolverFallbackWarning, match="not certified"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SolverFallbackWarning)  # normal (decision 0144)
         fit = fit_mbk(Z, w)
     assert fit.solver == "CLARABEL"
     assert fit.attempts[0][0].startswith(SOLVER_NAME) and "uncertified" in fit.attempts[0][1]
@@ -266,11 +253,12 @@ def test_without_numba_the_numpy_path_certifies_and_agrees(monkeypatch):
 def test_without_an_extended_longdouble_the_numpy_certificate_refuses(monkeypatch):
     # Where np.longdouble is plain double (Windows, macOS arm64) the numpy certificate would
     # be float64-only, the kind that was once fooled: it certifies nothing and every fit
-    # falls back to cvxpy, warned.
+    # goes to cvxpy, recorded in its attempts.
     monkeypatch.setattr(fast, "_USE_COMPILED", False)
     monkeypatch.setattr(fast, "_EXTENDED", False)
     Z, w = hard_impedance({"K": 300.0, "B": 2.0, "cutoff_rad_s": 300.0}, (0.1, 1000.0))
     assert not solve_batch(Z, w).certified.any()
-    with pytest.warns(SolverFallbackWarning, match="not certified"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", SolverFallbackWarning)
         fit = fit_mbk(Z, w)
     assert fit.solver == "CLARABEL"

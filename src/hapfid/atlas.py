@@ -35,7 +35,7 @@ from .exceptions import CharacterizationError, SceneError
 from .scene import Scene
 
 __all__ = [
-    "ATLAS_GAP_ATOL", "BLOCK_POINTS", "KNOBS", "accuracy_atlas", "atlas_scene", "design_limits",
+    "BLOCK_POINTS", "KNOBS", "accuracy_atlas", "atlas_scene", "design_limits",
     "format_design", "join_atlas", "parse_range",
 ]
 
@@ -43,9 +43,6 @@ __all__ = [
 #: the other points in it, so the map is cut into blocks by this size alone, never by the number
 #: of processes: the same map on 1, 2 or 8 of them (decision 0142).
 BLOCK_POINTS = 2000
-#: Certificate of an atlas point: gap <= 1e-10 ade + ATLAS_GAP_ATOL * (zero model's ADE); the
-#: fit_mbk default is 1e-13 (decision 0081: near-exact points sit at a ~1e-14 gap floor).
-ATLAS_GAP_ATOL = 1e-11
 #: Design knobs an atlas can sweep besides K and B: option name -> dotted scene path.
 KNOBS = {
     "delay_s": "effects.delay.delay_s",
@@ -166,7 +163,7 @@ def _fit_points(Z: np.ndarray, omega: np.ndarray, weight: Weight,
     from .characterize.fast import SOLVER_NAME, fit_mbk_batch, solve_batch
     from .exceptions import CharacterizationWarning, SolverFallbackWarning
 
-    batch = solve_batch(Z, omega, weight, band_rad_s, gap_atol=ATLAS_GAP_ATOL)
+    batch = solve_batch(Z, omega, weight, band_rad_s)  # fit_mbk's certificate (0144)
     params = batch.params.copy()
     ade, gap = batch.ade.copy(), batch.gap.copy()
     certified = batch.certified.copy()

@@ -46,14 +46,13 @@ The choices and their measurements are in docs/decisions/0070-0072 and 0120-0122
 from __future__ import annotations
 
 import time
-import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from ..exceptions import CharacterizationError, SolverFallbackWarning
+from ..exceptions import CharacterizationError
 from .quadrature import (
     Rule,
     Weight,
@@ -77,8 +76,15 @@ __all__ = [
 SOLVER_NAME = "hapfid-newton"
 #: Certificate: relative duality gap (of the ADE) a fit must reach (cvxpy path: tol_gap_rel).
 GAP_RTOL = 1e-10
-#: Certificate: absolute gap, as a fraction of the zero model's ADE (cvxpy path: tol_gap_abs).
-GAP_ATOL = 1e-13
+#: Certificate: absolute gap, as a fraction of the zero model's ADE ``F`` (the ADE's full
+#: scale). Near a zero optimum the iterate itself is only good to ~1e-12 F on some CPUs
+#: (measured), so a verdict at 1e-13 F was decided by last-ulp rounding; 1e-10 F sits 100x
+#: above that floor on every path and dispatch measured (decision 0144).
+GAP_ATOL = 1e-10
+# The iteration stops (and the compiled path retries with numpy) at these stricter gaps,
+# unchanged, so the fits the verdict's tolerance admits are the same points as before.
+_STOP_RTOL = 1e-10
+_STOP_ATOL = 1e-13
 _FREE = 1e6  # upper bound on a scaled variable, as in the cvxpy path
 _DELTA0 = 1e-3  # first relative smoothing
 _DELTA_MIN = 1e-15  # last relative smoothing
@@ -89,6 +95,10 @@ _STAGE_ITER = 12  # Newton iterations of one smoothing stage
 _USE_COMPILED = True  # the compiled fit when numba is installed (double-double certificate)
 _CHUNK = 256  # scenes per vectorized chunk (measured: 500 scenes at once 1.5x faster than 2000)
 _TARGET_RTOL = 1e-13  # internal target gap (stop early once reached at a converged stage)
+# The dual point's smoothing, chosen for the certificate rather than inherited from the
+# iteration's last stage: near a zero optimum (residuals ~1e-7 of |Z|) the last stage's
+# smoothing (1e-15) gives a dual 1e6x worse than one at ~1e-11 (decision 0144).
+_SCAN_DELTAS = 10.0 ** -np.arange(6.0, 16.0)
 # The numpy certificate needs an extended np.longdouble (80-bit x87 on x86-64, quad on
 # aarch64 Linux); where it is plain double (Windows, macOS arm64) it certifies nothing, and
 # without numba every fit there falls back to cvxpy: a float64-only certificate was once
@@ -503,7 +513,7 @@ def _newton(data: _Data, upper: np.ndarray, max_iter: int = _MAX_ITER):
             # Stop at the target, at the last smoothing, or once certified and no longer
             # improving (a rounding floor: smaller smoothing only makes Newton jitter).
             prev = last_gap[at]
-            floor = (gap <= GAP_RTOL * f + GAP_ATOL * sub.F) & (gap > 0.1 * prev)
+            floor = (gap <= _STOP_RTOL * f + _STOP_ATOL * sub.F) & (gap > 0.1 * prev)
             finished[idx] = (gap <= target) | last | floor
             last_gap[at] = gap
             in_stage[at] = 0
@@ -582,7 +592,7 @@ def _check_batch(Z: np.ndarray, w: np.ndarray) -> np.ndarray:
 def _consts() -> np.ndarray:
     """The iteration's constants, in the order :func:`._newton_kernel.solve` reads them."""
     return np.array([_DELTA0, _DELTA_MIN, _DELTA_FACTOR, _GAP_FROM, _MAX_ITER, _STAGE_ITER,
-                     GAP_RTOL, GAP_ATOL, _TARGET_RTOL], dtype=float)
+                     _STOP_RTOL, _STOP_ATOL, _TARGET_RTOL], dtype=float)
 
 
 def _solve_compiled(Z: np.ndarray, w: np.ndarray, p: np.ndarray, upper: np.ndarray,
@@ -606,7 +616,7 @@ def _solve_compiled(Z: np.ndarray, w: np.ndarray, p: np.ndarray, upper: np.ndarr
         kernels["solve"](Zk, wk, pk, psum, np.ascontiguousarray(upper, dtype=float), _consts(),
                          x, scale, f, gap, lower, iters, delta, achieved)
         F = np.full(S, psum)
-        retry = np.flatnonzero(~(gap <= GAP_RTOL * f + GAP_ATOL * F))
+        retry = np.flatnonzero(~(gap <= _STOP_RTOL * f + _STOP_ATOL * F))
         if retry.size:
             sub = _Data(Z[retry], w, p)
             x2, it2, d2, f2, gap2 = _newton(sub, upper)
@@ -674,6 +684,26 @@ def _solve_chunk(Z: np.ndarray, w: np.ndarray, p: np.ndarray, upper: np.ndarray)
     return x, iters, f, gap, f - gap, data.scale, data.F, _achieved(x * data.scale, Z, w, p)
 
 
+def _best_lower(data: _Data, x: np.ndarray, upper: np.ndarray, lower: np.ndarray,
+                compiled: bool) -> np.ndarray:
+    """The best lower bound on the optimum over the dual's smoothings at the final point.
+
+    Every smoothing gives a feasible dual, so each value is a valid bound and the largest is
+    kept. Both certificates that the platform has are scanned (the extended-precision one
+    wherever ``np.longdouble`` is extended, the double-double one with numba), so the two
+    paths judge a final point alike.
+    """
+    S = x.shape[0]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        for delta in _SCAN_DELTAS:
+            if compiled:
+                lower = np.fmax(lower, _gap_dd(data, x, upper, np.full(S, delta))[2])
+            if _EXTENDED:
+                f_d, gap_d = _gap(data, x, upper, delta * data.m)
+                lower = np.fmax(lower, f_d - gap_d)
+    return lower
+
+
 def solve_batch(
     Z: np.ndarray,
     omega: np.ndarray,
@@ -722,6 +752,11 @@ def solve_batch(
         parts = [_solve_chunk(Z[i:i + _CHUNK], w, p, upper) for i in range(0, len(Z), _CHUNK)]
         x, iters, f, gap, lower, scale, F, achieved = (np.concatenate(a)
                                                        for a in zip(*parts, strict=True))
+    weak = np.flatnonzero(np.isfinite(f) & ~(gap <= gap_rtol * f + gap_atol * F))
+    if weak.size:
+        lower[weak] = _best_lower(_Data(Z[weak], w, p), x[weak], upper, lower[weak],
+                                  kernels is not None)
+        gap[weak] = np.maximum(f[weak] - lower[weak], 0.0)
     params = x * scale
     finite = np.all(np.isfinite(params), axis=1) & np.isfinite(gap)
     on_bound = np.any(x >= 0.999 * _FREE, axis=1)
@@ -772,9 +807,9 @@ def fit_mbk_batch(
     list of MBKFit
         One per scene. A certified fit has ``solver == "hapfid-newton"``, ``ade -
         ade_lower_bound`` its certified gap and one attempt, ``("hapfid-newton@gap<=1e-10",
-        "certified")``; a scene that was not certified warns
-        :class:`~hapfid.exceptions.SolverFallbackWarning` and carries the cvxpy fit, with
-        the Newton attempt first in ``attempts``.
+        "certified")``; a scene that was not certified carries the cvxpy fit, with the
+        Newton attempt and its gap first in ``attempts`` (a normal outcome, not warned; the
+        cvxpy solvers' own fallbacks warn :class:`~hapfid.exceptions.SolverFallbackWarning`).
 
     """
     from .mbk import DEFAULT_SOLVERS, DEFAULT_TOL, MBKFit, MBKProblem
@@ -795,16 +830,13 @@ def fit_mbk_batch(
                 ade_lower_bound=float(batch.ade_lower_bound[s]), polish="solver",
             ))
             continue
+        # A normal, documented outcome (decision 0144): cvxpy is the reference the Newton
+        # fit is held to, so its result is as good; the handoff is recorded in attempts.
         reason = f"uncertified (gap {batch.gap[s]:.2e}, ade {batch.ade[s]:.3e})"
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", SolverFallbackWarning)
-            ref = MBKProblem(batch.n_points).solve(
-                Z[s], omega, weight, band, rule, terms=terms,
-                solvers=DEFAULT_SOLVERS if solvers is None else solvers,
-                tol=DEFAULT_TOL if tol is None else tol)
-        warnings.warn(
-            f"MBK fit: {SOLVER_NAME} was not certified on scene {s} ({reason}); result from "
-            f"cvxpy {ref.solver}@{ref.tol:.0e}", SolverFallbackWarning, stacklevel=2)
+        ref = MBKProblem(batch.n_points).solve(
+            Z[s], omega, weight, band, rule, terms=terms,
+            solvers=DEFAULT_SOLVERS if solvers is None else solvers,
+            tol=DEFAULT_TOL if tol is None else tol)
         fits.append(_replace(ref, attempts=((label, reason), *ref.attempts),
                              solve_time_s=ref.solve_time_s + per_scene))
     return fits

@@ -599,8 +599,8 @@ def fit_mbk(
         one rebuilt from constants (the faster choice measured, see :class:`MBKProblem`).
     method : {"auto", "newton", "cvxpy"}
         ``"newton"``: the certified Newton solver of :mod:`hapfid.characterize.fast`
-        (``solver == "hapfid-newton"``), falling back to cvxpy with a
-        :class:`SolverFallbackWarning` when its duality gap does not certify the fit.
+        (``solver == "hapfid-newton"``), handing the fit to cvxpy when its duality gap does
+        not certify it (a normal outcome, recorded in ``MBKFit.attempts``, not warned).
         ``"cvxpy"``: the cone program (the reference). ``"auto"`` (default): Newton, unless
         ``problem``, ``solvers`` or ``tol`` is given (those configure cvxpy).
 

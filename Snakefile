@@ -1,5 +1,6 @@
 # hapfid: reproduce Colonnese et al. (IEEE ToH 2015) end to end.
-# `snakemake --cores 2` builds every figure and table into results/{release}/.
+# `snakemake --cores 2` builds every figure and table into results/build/ and seals them
+# as results/{release}/ (workflow/rules/release.smk).
 from snakemake.utils import min_version, validate
 
 from hapfid.validation import config_door
@@ -33,11 +34,4 @@ include: "workflow/rules/release.smk"
 rule all:
     default_target: True
     input:
-        rules.theory_all.input,
-        rules.capture_all.input,
-        rules.estimate_all.input,
-        rules.diagrams_all.input,
-        rules.sweep_all.input,
-        rules.characterize_all.input,
-        rules.perception_all.input,
-        rules.atlas_all.input,
+        rules.release.output,

@@ -135,8 +135,8 @@ def main(argv: list[str] | None = None) -> int:
                      "cpu_s": statistics.median(r[3] for r in noops), "jobs": 0})
         folder = next((tree / "data/captures").glob("fig07_*-td05ms"))
         shutil.copy(folder / "sim0.parquet", folder / "device0.parquet")
-        # the release is finished: rebuilding part of it needs force_release
-        seconds, jobs, _, cpu = time_run(tree, "--config", "force_release=True")
+        # the release is sealed: the new capture goes into a new release (decision 0023)
+        seconds, jobs, _, cpu = time_run(tree, "--config", "release=with-new-capture")
         rows.append({"measurement": "one new capture", "seconds": seconds, "cpu_s": cpu,
                      "jobs": jobs})
     for row in rows:

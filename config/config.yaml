@@ -1,8 +1,9 @@
 # hapfid workflow configuration. Every key is described (with its default) in
 # workflow/schemas/config.schema.yaml.
 
-# Results go to results/{release}/; null means the installed package version. A finished
-# release (it has a MANIFEST) is not rewritten unless forced: change this to make a new one
+# The workflow builds in results/build/ and seals the build as results/{release}/; null means
+# the installed package version. A sealed release (it has a MANIFEST) is never written again:
+# after a change, set a new name here and only the changed jobs and the seal run
 # (decision 0023).
 release: null
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 
 import matplotlib.pyplot as plt
 import pandas as pd
@@ -14,7 +13,6 @@ import pytest
 from hapfid.audit import audit, format_audit
 from hapfid.plots import save_figure
 from hapfid.provenance import PARQUET_KEY, provenance_record
-from hapfid.release import diff_releases, read_manifest, release_guard_message, write_manifest
 from hapfid.tables import write_table
 
 
@@ -76,48 +74,6 @@ def _plain_file(root):
     path = root / "plain.txt"
     path.write_text("x")
     return path
-
-
-def test_manifest_guard_and_diff(chain):
-    rel = chain / "rel"
-    assert release_guard_message(rel, [str(rel / "fig99_demo.pdf")]) is None  # not finished
-    write_manifest(rel)
-    manifest = read_manifest(rel)
-    assert "table9_demo.csv" in manifest and "MANIFEST" not in manifest
-    message = release_guard_message(rel, [str(rel / "fig99_demo.pdf"), "elsewhere/x.pdf"])
-    assert "finished release" in message and "fig99_demo.pdf" in message
-    assert "elsewhere" not in message and "release:" in message
-    assert release_guard_message(rel, ["elsewhere/x.pdf"]) is None
-
-    other = chain / "rel2"
-    shutil.copytree(rel, other)
-    (other / "MANIFEST").unlink()
-    pd.DataFrame({"K": [50.5]}).to_csv(other / "table9_demo.csv", index=False)
-    write_manifest(other)
-    diff = diff_releases(rel, other)
-    assert diff.changed == ["table9_demo.csv"]
-    assert diff.moved["table9_demo.csv"] == [(0, "K", "50.123", "50.5")]
-    assert "50.123 -> 50.5" in diff.format()
-    assert diff_releases(rel, rel).format().startswith("identical")
-
-
-def test_diff_tells_content_from_embedded_metadata(chain):
-    rel, other = chain / "rel", chain / "rel2"
-    write_manifest(rel)
-    shutil.copytree(rel, other)
-    # the same figure saved with another provenance record: other bytes, same pixels
-    fig, _ = plt.subplots()
-    save_figure(fig, other / "fig99_demo", provenance_record(rule="other", params={"x": 1}))
-    write_manifest(other)
-    diff = diff_releases(rel, other)
-    assert diff.identical and diff.changed == []
-    assert set(diff.metadata_only) == {"fig99_demo.pdf", "fig99_demo.png"}
-    fig, ax = plt.subplots()
-    ax.plot([0, 1], [1, 0])
-    save_figure(fig, other / "fig99_demo", provenance_record(rule="other", params={}))
-    write_manifest(other)
-    diff = diff_releases(rel, other)
-    assert set(diff.changed) == {"fig99_demo.pdf", "fig99_demo.png"} and not diff.identical
 
 
 def test_figures_embed_their_provenance_without_the_creation_time(chain):

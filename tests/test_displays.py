@@ -18,7 +18,6 @@ import hapfid
 from hapfid import display
 from hapfid.capture import write_capture
 from hapfid.exceptions import CaptureError, CharacterizationWarning, StabilityWarning
-from hapfid.release import release_guard_message, write_manifest
 from hapfid.theory import closed_loop_impedance, effective_impedances, impedance_function
 
 EXAMPLE = ROOT / "examples" / "my_display.yaml"
@@ -189,29 +188,6 @@ def test_simulate_is_silent_for_a_stable_display():
     with warnings.catch_warnings():
         warnings.simplefilter("error", StabilityWarning)
         hapfid.simulate(make_scene(), 1.0)
-
-
-def test_guard_tells_adding_from_rewriting(tmp_path):
-    rel = tmp_path / "rel"
-    rel.mkdir()
-    (rel / "fig01.pdf").write_text("x")
-    write_manifest(rel)
-    message = release_guard_message(rel, [str(rel / "fig01.pdf"), str(rel / "fig99_new.pdf")])
-    assert "would rewrite 1 of its files" in message and "fig01.pdf" in message
-    assert "would add 1 new file" in message and "fig99_new.pdf" in message
-    only_new = release_guard_message(rel, [str(rel / "fig99_new.pdf")])
-    assert "rewrite" not in only_new and "add 1 new" in only_new
-    assert release_guard_message(rel, [str(tmp_path / "displays" / "x.pdf")]) is None
-
-
-def test_manifest_seals_only_the_given_targets(tmp_path):
-    rel = tmp_path / "rel"
-    rel.mkdir()
-    (rel / "paper.csv").write_text("1")
-    (rel / "exploratory.csv").write_text("2")
-    write_manifest(rel, [rel / "paper.csv"])
-    listed = (rel / "MANIFEST").read_text()
-    assert "paper.csv" in listed and "exploratory" not in listed
 
 
 def test_example_script_runs(tmp_path):

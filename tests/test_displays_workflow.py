@@ -15,7 +15,7 @@ from conftest import ROOT
 
 import hapfid
 from hapfid.capture import write_capture
-from hapfid.release import write_manifest
+from hapfid.provenance import file_sha256
 
 SNAKEMAKE = [sys.executable, "-m", "snakemake"]
 pytestmark = pytest.mark.slow
@@ -63,7 +63,8 @@ def work(tmp_path_factory) -> Path:
     release = work / "results" / "paper"
     release.mkdir(parents=True)
     (release / "table1_optimal_mbk.csv").write_text("M,B,K\n0.1,1,50\n")
-    write_manifest(release)
+    digest = file_sha256(release / "table1_optimal_mbk.csv")
+    (release / "MANIFEST").write_text(f"{digest}  table1_optimal_mbk.csv\n")
     # one capture of the stable display, as `hapfid capture` or a device would leave it
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

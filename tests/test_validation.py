@@ -210,32 +210,14 @@ def test_config_nan_is_refused(config):
 
 
 # --- releases -------------------------------------------------------------------------------
-def test_a_refused_release_run_exits_without_a_traceback(tmp_path, capsys):
-    from hapfid.release import release_onstart
+@pytest.mark.parametrize("name", ["build", "displays", "benchmarks"])
+def test_folders_of_the_workflow_are_not_release_names(name):
+    # results/build/ is the open build tree a release is sealed from (decision 0023)
+    from hapfid.exceptions import ConfigError
+    from hapfid.validation import check_release_name
 
-    rel = tmp_path / "rel"
-    rel.mkdir()
-    (rel / "MANIFEST").write_text("")
-    with pytest.raises(SystemExit) as info:
-        release_onstart(rel, [str(rel / "fig.png")])
-    assert info.value.code == 1 and "finished release" in capsys.readouterr().err
-
-
-def test_a_forced_run_unfinishes_the_release_before_removing_files(tmp_path):
-    from hapfid.release import is_finished, read_manifest, release_onstart, reseal_forced
-
-    rel = tmp_path / "rel"
-    rel.mkdir()
-    (rel / "est.parquet").write_bytes(b"old")
-    (rel / "extra.png").write_bytes(b"exploratory")
-    (rel / "MANIFEST").write_text("abc  est.parquet\n")
-    release_onstart(rel, [str(rel / "est.parquet")], force=True)
-    assert not is_finished(rel)  # no MANIFEST listing files the forced run removes
-    (rel / "est.parquet").unlink()  # the forced job removed it, then failed
-    assert reseal_forced(rel) is None and not is_finished(rel)
-    (rel / "est.parquet").write_bytes(b"new")  # a later run made it again
-    assert reseal_forced(rel) is not None
-    assert list(read_manifest(rel)) == ["est.parquet"]  # the same files, new hashes
+    with pytest.raises(ConfigError, match=f"field release: '{name}' is reserved"):
+        check_release_name(name)
 
 
 def test_cli_simulated_captures_are_git_ignored():

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -33,7 +34,25 @@ def _with_theory_points(config_text: str, n_points: int) -> str:
 
 
 def results(workdir: Path) -> Path:
+    """The sealed release of the shared run."""
     return workdir / "results" / "e2e"
+
+
+def build(workdir: Path) -> Path:
+    """The build tree the release was sealed from (decision 0023)."""
+    return workdir / "results" / "build"
+
+
+def _snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([*SNAKEMAKE, "--cores", "2", *args], cwd=workdir,
+                          capture_output=True, text=True, timeout=600)
+
+
+def _rules_run(run: subprocess.CompletedProcess) -> list[str]:
+    """The rules of the jobs a run finished (Snakemake's 'Finished jobid: N (Rule: x)')."""
+    import re
+
+    return re.findall(r"Finished jobid: \d+ \(Rule: (\w+)\)", run.stdout + run.stderr)
 
 
 def test_every_theory_figure_and_sidecar(workdir):
@@ -46,8 +65,8 @@ def test_every_theory_figure_and_sidecar(workdir):
         assert REQUIRED_SIDECAR_KEYS <= set(sidecar)
         assert {"numpy", "scipy", "matplotlib", "cvxpy", "hapfid"} <= set(sidecar["packages"])
         assert {"git_commit", "git_dirty", "package_version"} <= set(sidecar["code"])
-        for out in sidecar["outputs"]:
-            assert file_sha256(workdir / out["path"]) == out["sha256"]
+        for out in sidecar["outputs"]:  # listed by name, beside the sidecar
+            assert file_sha256(results(workdir) / out["path"]) == out["sha256"]
     fig03 = json.loads((results(workdir) / "fig03_spring.prov.json").read_text())
     scene = fig03["inputs"]["scene"][0]
     assert file_sha256(workdir / scene["path"]) == scene["sha256"]
@@ -70,7 +89,7 @@ def test_second_run_does_no_work(workdir):
 
 
 def test_figures_are_byte_reproducible(workdir):
-    target = results(workdir) / "fig05a_spring_damper_cutoff.png"
+    target = build(workdir) / "fig05a_spring_damper_cutoff.png"
     files = (target, target.with_suffix(".pdf"))
     sidecar = target.with_suffix("").with_suffix(".prov.json")
 
@@ -78,10 +97,10 @@ def test_figures_are_byte_reproducible(workdir):
         return json.loads(sidecar.read_text())["code"]
 
     def rebuild() -> dict:
-        # the release is finished: rebuilding on purpose needs force_release
+        # in the build tree: the sealed release is not touched
         before = [p.stat().st_mtime_ns for p in files]
         run = subprocess.run([*SNAKEMAKE, str(target.relative_to(workdir)), "--cores", "1",
-                              "--config", "force_release=True", "--forcerun", "theory_figure"],
+                              "--forcerun", "theory_figure"],
                              cwd=workdir, capture_output=True, text=True, timeout=300)
         assert run.returncode == 0, run.stderr[-2000:]
         # written again, not kept
@@ -96,7 +115,8 @@ def test_figures_are_byte_reproducible(workdir):
     if code() != commit:
         built, rebuilt = rebuilt, rebuild()
     assert rebuilt == built
-    assert (results(workdir) / "MANIFEST").is_file()  # sealed again after the forced runs
+    sealed = results(workdir) / target.name
+    assert file_sha256(sealed) == rebuilt[target]  # the release holds the same bytes
 
 
 def test_sweep_ran_as_one_job_per_chunk(workdir):
@@ -110,18 +130,58 @@ def test_sweep_ran_as_one_job_per_chunk(workdir):
     assert (sweep / "spring_damper_delay_grid_summary.png").stat().st_size > 1000
 
 
-def test_a_finished_release_is_not_silently_overwritten(workdir):
-    assert (results(workdir) / "MANIFEST").is_file()
+def test_a_sealed_release_is_never_rewritten_and_an_identical_build_is_a_no_op(workdir):
+    manifest = results(workdir) / "MANIFEST"
+    sealed = manifest.read_bytes()
     config = workdir / "config" / "config.yaml"
     original = config.read_text()
     try:
         config.write_text(_with_theory_points(original, 201))
-        run = subprocess.run([*SNAKEMAKE, "--cores", "1"], cwd=workdir, capture_output=True,
-                             text=True, timeout=300)
+        run = _snakemake(workdir)
         assert run.returncode != 0
-        assert "finished release" in run.stdout + run.stderr
+        assert "is a sealed release and this build differs" in run.stdout + run.stderr
+        assert "release:" in run.stderr  # the fix: a new release name
     finally:
         config.write_text(original)
+    assert manifest.read_bytes() == sealed
+    # the build made again as it was: sealing it into the same release writes nothing
+    again = _snakemake(workdir)
+    assert again.returncode == 0, again.stderr[-2000:]
+    assert "already sealed with these files" in again.stderr
+    assert manifest.read_bytes() == sealed
+
+
+def test_a_new_capture_makes_a_new_release_from_the_jobs_it_touches(workdir):
+    # One capture dropped in, one new release name: only the jobs the capture touches run
+    # (at most 5 and the seal), the earlier release stays byte for byte, both audit clean.
+    from hapfid.release import diff_releases, verify_release
+
+    before = {p: p.read_bytes() for p in sorted(results(workdir).rglob("*")) if p.is_file()}
+    folder = next((workdir / "data" / "captures").glob("fig07_*-td05ms"))
+    new = folder / "dev0.parquet"
+    shutil.copy(folder / "sim0.parquet", new)
+    try:
+        run = _snakemake(workdir, "--config", "release=e2e-next")
+        assert run.returncode == 0, run.stderr[-3000:]
+        rules = [r for r in _rules_run(run) if r != "all"]
+        assert 1 < len(rules) <= 6 and rules[-1] == "release", rules
+        after = {p: p.read_bytes() for p in sorted(results(workdir).rglob("*")) if p.is_file()}
+        assert after == before
+        nxt = workdir / "results" / "e2e-next"
+        assert verify_release(results(workdir)).intact and verify_release(nxt).intact
+        diff = diff_releases(results(workdir), nxt)
+        assert diff.changed and not diff.tampered and not diff.removed, diff.format()
+        for name in diff.changed[:3]:
+            audited = subprocess.run([str(SNAKEMAKE_BIN.with_name("hapfid")), "audit",
+                                      f"results/e2e-next/{name}"], cwd=workdir,
+                                     capture_output=True, text=True, timeout=120)
+            assert audited.returncode == 0, audited.stdout[-2000:]
+    finally:  # the tree as it was: the capture gone, the build remade, the extra release
+        new.unlink()
+        shutil.rmtree(workdir / "results" / "e2e-next", ignore_errors=True)
+        (workdir / "results" / ".receipts" / "e2e-next.json").unlink(missing_ok=True)
+        restore = _snakemake(workdir)
+        assert restore.returncode == 0, restore.stderr[-2000:]
 
 
 def test_report_builds_self_contained(report):

@@ -1,4 +1,4 @@
-"""Audit: follow an output's provenance back to the raw inputs and check every hash.
+"""Audit: check an output's own bytes, then follow its provenance back to the raw inputs.
 
 An output's record lives in its ``<stem>.prov.json`` sidecar (figures, tables) or in its
 parquet file metadata under :data:`hapfid.provenance.PARQUET_KEY` (estimates, fits, layers,
@@ -6,7 +6,10 @@ captures). Each record lists its inputs with the sha256 they had when the output
 :func:`audit` walks that graph depth first: an input that has a record of its own is audited in
 turn; one that has none (a scene file, a study file, a capture from a device) is a leaf. Every
 input is re-hashed: a missing file or a changed hash is reported by name, with every output
-above it in the chain marked stale.
+above it in the chain marked stale. Before that, the output itself is checked: against the
+hash its sidecar lists for it and, in a sealed release, against the release's MANIFEST (so an
+edited table, figure or sidecar is caught, not only an edited input). Inputs recorded inside
+the output tree (:data:`hapfid.provenance.IN_TREE`) are found in the audited file's own tree.
 """
 
 from __future__ import annotations
@@ -18,12 +21,14 @@ from pathlib import Path
 from typing import Any
 
 from .provenance import (
+    IN_TREE,
     PARQUET_KEY,
     config_value,
     file_sha256,
-    read_parquet_provenance,
+    read_provenance,
     sidecar_path,
 )
+from .release import BUILD_DIR, MANIFEST, read_manifest, tree_root
 
 __all__ = ["AuditNode", "audit", "format_audit", "read_provenance"]
 
@@ -47,6 +52,9 @@ class AuditNode:
     param_changes : list of (str, Any, Any)
         Config parameters recorded by this output whose value in the current config differs:
         ``(dotted path, recorded, current)``.
+    tampered : list of str
+        What is wrong with the file's own bytes (the audited output only): it differs from
+        its sidecar or its MANIFEST line, or its sidecar differs from its MANIFEST line.
     """
 
     path: str
@@ -56,10 +64,13 @@ class AuditNode:
     record: dict[str, Any] | None = None
     children: list[AuditNode] = field(default_factory=list)
     param_changes: list[tuple[str, Any, Any]] = field(default_factory=list)
+    tampered: list[str] = field(default_factory=list)
 
     @property
     def status(self) -> str:
-        """``ok``, ``missing`` or ``changed`` for this file alone."""
+        """``ok``, ``missing``, ``changed`` or ``tampered`` for this file alone."""
+        if self.tampered:
+            return "tampered"
         if self.current_sha256 is None:
             return "missing"
         if self.recorded_sha256 is not None and self.recorded_sha256 != self.current_sha256:
@@ -87,34 +98,9 @@ class AuditNode:
             "source": rec.get("source") or _capture_source(rec.get("capture")),
             "param_changes": [{"path": p, "recorded": a, "current": b}
                               for p, a, b in self.param_changes],
+            "tampered": self.tampered,
             "children": [c.to_dict() for c in self.children],
         }
-
-
-def read_provenance(path: str | Path) -> dict[str, Any] | None:
-    """The provenance record of a file: its sidecar, or its parquet metadata; else ``None``.
-
-    Parameters
-    ----------
-    path : str or Path
-        An output (figure, table) with a ``.prov.json`` sidecar, or a parquet file with the
-        record in its metadata.
-
-    """
-    path = Path(path)
-    sidecar = sidecar_path(path)
-    if sidecar.is_file() and sidecar != path:
-        return json.loads(sidecar.read_text())
-    if path.suffix == ".prov.json" or path.name.endswith(".prov.json"):
-        return json.loads(path.read_text())
-    if path.suffix == ".parquet" and path.is_file():
-        import pyarrow as pa
-
-        try:
-            return read_parquet_provenance(path)
-        except pa.ArrowInvalid:  # a damaged file: its hash already tells the audit it changed
-            return None
-    return None
 
 
 def audit(
@@ -149,16 +135,53 @@ def audit(
     target = Path(path)
     if not target.exists():
         raise FileNotFoundError(f"{target}: no such output")
-    record = read_provenance(target)
-    if record is None:
+    tree = tree_root(target, root)
+    tampered = _own_problems(target, tree)
+    try:
+        record = read_provenance(target)
+    except ValueError:  # a sidecar that is not JSON any more
+        record = None
+        tampered.append(f"its sidecar {sidecar_path(target).name} is not valid JSON (edited)")
+    if record is None and not tampered:
         raise ValueError(
             f"{target}: no provenance record (no {sidecar_path(target).name} sidecar and no "
             f"'{PARQUET_KEY}' parquet metadata); is it a hapfid output?"
         )
     node = AuditNode(str(path), "output", None, file_sha256(target), record,
-                     param_changes=_param_changes(record, config))
-    node.children = _inputs(record, root, seen={str(target.resolve())}, config=config)
+                     param_changes=_param_changes(record or {}, config), tampered=tampered)
+    base = tree if tree is not None else root / BUILD_DIR
+    node.children = _inputs(record or {}, root, base, seen={str(target.resolve())},
+                            config=config)
     return node
+
+
+def _own_problems(target: Path, tree: Path | None) -> list[str]:
+    """The audited file against its sidecar's hash and its release's MANIFEST."""
+    problems = []
+    sidecar = sidecar_path(target)
+    current = file_sha256(target)
+    if sidecar.is_file() and sidecar.resolve() != target.resolve():
+        try:
+            listed = {o["path"]: o["sha256"] for o in
+                      json.loads(sidecar.read_text()).get("outputs") or []}
+        except (ValueError, TypeError, KeyError, AttributeError):
+            listed = {}
+        if target.name in listed and listed[target.name] != current:
+            problems.append(f"{target.name} differs from the hash its sidecar {sidecar.name} "
+                            "recorded when it was made (edited since)")
+    if tree is None or not (tree / MANIFEST).is_file():
+        return problems
+    manifest = read_manifest(tree)
+    for file in dict.fromkeys([target.resolve(), sidecar.resolve()]):
+        rel = file.relative_to(tree.resolve()).as_posix()
+        if rel not in manifest:
+            if file.exists():
+                problems.append(f"{rel} is not listed in {tree}/{MANIFEST}")
+        elif not file.exists():
+            problems.append(f"{rel} is listed in {tree}/{MANIFEST} but missing")
+        elif file_sha256(file) != manifest[rel]:
+            problems.append(f"{rel} does not match its hash in {tree}/{MANIFEST} (edited)")
+    return problems
 
 
 def _param_changes(record: dict[str, Any], config: Mapping[str, Any] | None):
@@ -170,27 +193,47 @@ def _param_changes(record: dict[str, Any], config: Mapping[str, Any] | None):
             current = config_value(config, dotted)
         except KeyError:
             current = None
-        if json.dumps(current, sort_keys=True, default=str) != json.dumps(recorded,
-                                                                           sort_keys=True):
+        if _canonical(current) != _canonical(recorded):
             changes.append((dotted, recorded, current))
     return changes
 
 
-def _inputs(record: dict[str, Any], root: Path, seen: set[str],
+def _canonical(value: Any) -> str:
+    """JSON with null-valued keys dropped.
+
+    A key the workflow records as null and a config that leaves it out mean the same
+    default, so neither is a change.
+    """
+
+    def strip(v: Any) -> Any:
+        if isinstance(v, Mapping):
+            return {k: strip(x) for k, x in v.items() if x is not None}
+        if isinstance(v, list | tuple):
+            return [strip(x) for x in v]
+        return v
+
+    return json.dumps(strip(value), sort_keys=True, default=str)
+
+
+def _inputs(record: dict[str, Any], root: Path, tree: Path, seen: set[str],
             config: Mapping[str, Any] | None) -> list[AuditNode]:
     children = []
     for role, entries in (record.get("inputs") or {}).items():
         for entry in entries:
             rel = entry["path"]
-            file = Path(rel) if Path(rel).is_absolute() else root / rel
+            base = tree if entry.get(IN_TREE) else root
+            file = Path(rel) if Path(rel).is_absolute() else base / rel
             current = file_sha256(file) if file.is_file() else None
             child = AuditNode(rel, role, entry.get("sha256"), current)
             key = str(file.resolve())
             if current is not None and key not in seen:
-                child.record = read_provenance(file)
+                try:
+                    child.record = read_provenance(file)
+                except ValueError:  # an unreadable sidecar; its parent's hash catches the file
+                    child.record = None
                 if child.record is not None:
                     child.param_changes = _param_changes(child.record, config)
-                    child.children = _inputs(child.record, root, seen | {key}, config)
+                    child.children = _inputs(child.record, root, tree, seen | {key}, config)
             children.append(child)
     return children
 
@@ -207,20 +250,25 @@ def format_audit(node: AuditNode) -> str:
     lines: list[str] = []
     _format(node, lines, prefix="", last=True, top=True)
     problems = node.problems
+    if node.tampered:
+        lines.append("")
+        lines.append(f"TAMPERED: {node.path} is not the file that was made:")
+        lines += [f"  - {what}" for what in node.tampered]
+        problems = [p for p in problems if p is not node or p.param_changes]
     if problems:
         lines.append("")
         lines.append(f"STALE: {node.path} no longer matches what made it:")
         for p in problems:
-            if p.status != "ok":
+            if p.status not in ("ok", "tampered"):
                 what = "is missing" if p.status == "missing" else (
                     f"changed (recorded {p.recorded_sha256[:12]}, now {p.current_sha256[:12]})")
                 lines.append(f"  - {p.role} {p.path} {what}")
             for dotted, old, new in p.param_changes:
                 lines.append(f"  - parameter {dotted} of {p.path} changed in the config: "
                              f"recorded {json.dumps(old)}, now {json.dumps(new)}")
-    else:
+    elif not node.tampered:
         lines.append("")
-        lines.append(f"OK: every input of {node.path} still has its recorded hash"
+        lines.append(f"OK: {node.path} and every input of it still have their recorded hashes"
                      + (" and every recorded parameter its value." if _has_config(node) else "."))
     return "\n".join(lines)
 

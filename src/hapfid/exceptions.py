@@ -39,6 +39,7 @@ __all__ = [
     "LayerError",
     "LinkError",
     "PoleWarning",
+    "ReleaseError",
     "SceneError",
     "SolverFallbackWarning",
     "StabilityWarning",
@@ -74,6 +75,10 @@ class TrialDataError(HapfidError, ValueError):
 
 class ConfigError(HapfidError, ValueError):
     """The workflow configuration (config/config.yaml or --config) is invalid."""
+
+
+class ReleaseError(HapfidError, ValueError):
+    """A release cannot be sealed as asked: tampered files, or a sealed release that differs."""
 
 
 class LayerError(HapfidError, ValueError):

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = [
+    "IN_TREE",
     "PARQUET_KEY",
     "TRACKED_PACKAGES",
     "code_version",
@@ -28,6 +29,7 @@ __all__ = [
     "package_versions",
     "provenance_record",
     "read_parquet_provenance",
+    "read_provenance",
     "read_sidecar",
     "sidecar_path",
     "write_parquet",
@@ -35,6 +37,11 @@ __all__ = [
 ]
 
 PARQUET_KEY = "hapfid.provenance"
+#: Flag of an input entry whose ``path`` is relative to the output tree that holds the
+#: record (the workflow's build tree, or a sealed release copied from it), not to the workflow
+#: directory: such a file travels with its release, so a sealed copy's records stay true
+#: (decision 0023).
+IN_TREE = "in_tree"
 TRACKED_PACKAGES = (
     "hapfid", "numpy", "scipy", "matplotlib", "cvxpy", "clarabel", "pandas", "pyarrow",
     "statsmodels", "snakemake",
@@ -114,6 +121,7 @@ def provenance_record(
     extra: Mapping[str, Any] | None = None,
     config: Mapping[str, Any] | None = None,
     config_paths: Sequence[str] = (),
+    tree: str | Path | None = None,
 ) -> dict[str, Any]:
     """Build the provenance record of one output.
 
@@ -133,6 +141,9 @@ def provenance_record(
         Dotted paths into ``config`` (e.g. ``"theory.n_points"``) whose values made this
         output; they are recorded so that ``hapfid audit`` can name a parameter that has
         changed in the config since.
+    tree : str or Path, optional
+        The output tree the record is written into: inputs inside it are recorded relative
+        to it, flagged :data:`IN_TREE` (other inputs keep their path as given).
 
     Returns
     -------
@@ -140,10 +151,10 @@ def provenance_record(
         JSON-serializable record.
 
     """
-    hashed: dict[str, list[dict[str, str]]] = {}
+    hashed: dict[str, list[dict[str, Any]]] = {}
     for key, value in (inputs or {}).items():
         paths = value if isinstance(value, list | tuple) else [value]
-        hashed[key] = [{"path": str(p), "sha256": file_sha256(p)} for p in paths]
+        hashed[key] = [_input_entry(Path(p), tree) for p in paths]
     record = {
         "schema": "hapfid.provenance/1",
         "rule": rule,
@@ -159,6 +170,16 @@ def provenance_record(
     if extra:
         record.update(_jsonable(dict(extra)))
     return record
+
+
+def _input_entry(path: Path, tree: str | Path | None) -> dict[str, Any]:
+    entry: dict[str, Any] = {"path": str(path), "sha256": file_sha256(path)}
+    if tree is not None:
+        base = Path(tree).resolve()
+        full = path.resolve()
+        if full.is_relative_to(base):
+            entry.update(path=full.relative_to(base).as_posix(), **{IN_TREE: True})
+    return entry
 
 
 def config_value(config: Mapping[str, Any], path: str) -> Any:
@@ -196,6 +217,9 @@ def sidecar_path(output: str | Path) -> Path:
 def write_sidecar(output: str | Path, record: Mapping[str, Any], files: list[Path]) -> Path:
     """Write the sidecar of an output stem, listing each produced file with its sha256.
 
+    The files sit beside their sidecar and are listed by name, so a release copied elsewhere
+    keeps a true sidecar.
+
     Parameters
     ----------
     output : str or Path
@@ -207,7 +231,7 @@ def write_sidecar(output: str | Path, record: Mapping[str, Any], files: list[Pat
 
     """
     record = dict(record)
-    record["outputs"] = [{"path": str(f), "sha256": file_sha256(f)} for f in files]
+    record["outputs"] = [{"path": Path(f).name, "sha256": file_sha256(f)} for f in files]
     path = sidecar_path(output)
     path.write_text(json.dumps(record, indent=2, sort_keys=True) + "\n")
     return path
@@ -278,6 +302,32 @@ def read_parquet_provenance(path: str | Path) -> dict[str, Any] | None:
 
     raw = (pq.read_schema(path).metadata or {}).get(PARQUET_KEY.encode())
     return json.loads(raw) if raw else None
+
+
+def read_provenance(path: str | Path) -> dict[str, Any] | None:
+    """The provenance record of a file: its sidecar, or its parquet metadata; else ``None``.
+
+    Parameters
+    ----------
+    path : str or Path
+        An output (figure, table) with a ``.prov.json`` sidecar, or a parquet file with the
+        record in its metadata.
+
+    """
+    path = Path(path)
+    sidecar = sidecar_path(path)
+    if sidecar.is_file() and sidecar != path:
+        return json.loads(sidecar.read_text())
+    if path.suffix == ".prov.json" or path.name.endswith(".prov.json"):
+        return json.loads(path.read_text())
+    if path.suffix == ".parquet" and path.is_file():
+        import pyarrow as pa
+
+        try:
+            return read_parquet_provenance(path)
+        except pa.ArrowInvalid:  # a damaged file: its hash already tells the audit it changed
+            return None
+    return None
 
 
 def _jsonable(obj: Any) -> Any:

@@ -1,12 +1,26 @@
-"""Releases: a finished ``results/{release}/`` is listed in a MANIFEST and can be diffed.
+"""Releases: the workflow builds in an open tree, and a release is a sealed copy of it.
 
-The workflow's last job writes ``MANIFEST`` (one ``sha256  path`` line per file, sorted, logs
-excluded); a release with a MANIFEST is finished. The workflow's ``onstart`` guard
-(:func:`release_guard_message`) then refuses any run that would rewrite a file of it, naming the
-files, unless the release name is changed or the run is forced (``--config force_release=True``).
-File permissions are not used for this: CI and many lab machines run as root, for whom
-read-only files are writable. :func:`diff_releases` says which figures and tables changed between
-two releases and, for tables, which numbers moved.
+The model (decision 0023):
+
+* The workflow writes every output into one open build tree, :data:`BUILD_DIR`, where
+  Snakemake's own bookkeeping (file times, parameters, code, inputs) reruns exactly what a
+  change touches, a new capture included.
+* Its last job, ``release``, *seals* the build as ``results/{release}/``
+  (:func:`seal_release`): the paper's targets and every build file their provenance reaches
+  are checked against their sidecars and the hashes their users recorded, copied, and listed
+  in a ``MANIFEST`` (one ``sha256  path`` line per file, sorted). Nothing else is copied, so a
+  release holds only its own targets and what they were made from.
+* A sealed release is never written again: sealing into it a build that differs is refused
+  (set a new ``release:``); sealing an identical build is a no-op. Re-sealing on purpose is
+  ``hapfid release DIR --force``, which lists what it changes.
+* Provenance records paths inside the tree relative to it (:data:`hapfid.provenance.IN_TREE`),
+  so a sealed copy's records hold in place and audit against its own files.
+
+:func:`verify_release` checks a release's files against its MANIFEST; :func:`diff_releases`
+says what changed between two releases (and which files of each were tampered with).
+File permissions are not used for sealing: CI and many lab machines run as root, for whom
+read-only files are writable. The threat model is accidental or single-file edits; nothing is
+signed.
 """
 
 from __future__ import annotations
@@ -14,84 +28,99 @@ from __future__ import annotations
 import csv
 import math
 import os
+import shutil
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .provenance import file_sha256
+from .exceptions import ReleaseError
+from .provenance import IN_TREE, file_sha256, read_provenance, sidecar_path
 
 __all__ = [
+    "BUILD_DIR",
     "MANIFEST",
+    "ReleaseCheck",
     "ReleaseDiff",
+    "SealResult",
+    "closure",
     "diff_releases",
     "is_finished",
     "read_manifest",
-    "release_guard_message",
-    "release_onstart",
-    "reseal_forced",
-    "write_manifest",
+    "reseal_release",
+    "seal_release",
+    "tree_root",
+    "verify_release",
 ]
 
 MANIFEST = "MANIFEST"
-#: A forced run sets the MANIFEST aside under this name until it succeeds.
-FORCED_MANIFEST = "MANIFEST.forced"
+#: The open tree the workflow builds into, relative to the workflow directory.
+BUILD_DIR = "results/build"
 _SKIP_DIRS = {"logs", ".snakemake"}
 
 
-def _release_files(release_dir: Path) -> list[Path]:
+def _tree_files(tree: Path) -> list[Path]:
     return sorted(
-        p for p in release_dir.rglob("*")
-        if p.is_file() and p.name not in (MANIFEST, FORCED_MANIFEST)
-        and not (_SKIP_DIRS & set(p.relative_to(release_dir).parts[:-1]))
+        p for p in tree.rglob("*")
+        if p.is_file() and p.name != MANIFEST
+        and not (_SKIP_DIRS & set(p.relative_to(tree).parts[:-1]))
     )
 
 
-def write_manifest(release_dir: str | Path, files: Iterable[str | Path] | None = None) -> Path:
-    """Write ``MANIFEST`` listing the release's files with their sha256 (logs excluded).
+def tree_root(path: str | Path, workdir: str | Path = ".") -> Path | None:
+    """The output tree a file belongs to: the nearest sealed release above it, or the build.
 
     Parameters
     ----------
-    release_dir : str or Path
-        The release directory (``results/{release}``).
-    files : iterable of path, optional
-        Only these files are sealed (the workflow passes the paper's targets and every output
-        they were made from); other files in the directory -- exploratory outputs of the same
-        run -- are left out. Default: every file of the directory.
+    path : str or Path
+        A file of a release or of the build tree.
+    workdir : str or Path
+        The workflow directory (where :data:`BUILD_DIR` lives).
 
+    Returns
+    -------
+    Path or None
+        The tree's directory, or None when the file is in neither.
     """
-    release_dir = Path(release_dir)
-    chosen = _release_files(release_dir)
-    if files is not None:
-        wanted = {Path(f).resolve() for f in files}
-        chosen = [p for p in chosen if p.resolve() in wanted]
-    lines = [f"{file_sha256(p)}  {p.relative_to(release_dir).as_posix()}" for p in chosen]
-    path = release_dir / MANIFEST
-    path.write_text("\n".join(lines) + "\n")
-    return path
+    full = Path(path).resolve()
+    build = (Path(workdir) / BUILD_DIR).resolve()
+    for folder in full.parents:
+        if (folder / MANIFEST).is_file() or folder == build:
+            return folder
+    return None
 
 
 def read_manifest(release_dir: str | Path) -> dict[str, str]:
-    """``{relative path: sha256}`` of a finished release.
+    """``{relative path: sha256}`` of a sealed release.
 
     Parameters
     ----------
     release_dir : str or Path
-        A finished release directory.
+        A sealed release directory.
 
+    Raises
+    ------
+    FileNotFoundError
+        Without a MANIFEST.
+    ReleaseError
+        On a line that is not ``<64 hex digits>  <relative path>``.
     """
     path = Path(release_dir) / MANIFEST
     if not path.is_file():
-        raise FileNotFoundError(f"{path}: no MANIFEST; is {Path(release_dir).name} a finished "
-                                "release? (snakemake --cores 2 finishes one)")
+        raise FileNotFoundError(f"{path}: no MANIFEST; is {Path(release_dir).name} a sealed "
+                                "release? (snakemake --cores 2 seals one)")
     out = {}
-    for line in path.read_text().splitlines():
-        digest, _, rel = line.partition("  ")
+    for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+        digest, sep, rel = line.partition("  ")
+        if not (sep and len(digest) == 64 and all(c in "0123456789abcdef" for c in digest)
+                and rel and not Path(rel).is_absolute() and ".." not in Path(rel).parts):
+            raise ReleaseError(f"{path}, line {number}: {line[:80]!r} is not '<sha256>  "
+                               "<relative path>'; the MANIFEST was edited (restore it)")
         out[rel] = digest
     return out
 
 
 def is_finished(release_dir: str | Path) -> bool:
-    """True when the release has a MANIFEST.
+    """True when the directory is a sealed release (it has a MANIFEST).
 
     Parameters
     ----------
@@ -102,114 +131,276 @@ def is_finished(release_dir: str | Path) -> bool:
     return (Path(release_dir) / MANIFEST).is_file()
 
 
-def release_guard_message(release_dir: str | Path, outputs: list[str]) -> str | None:
-    """Why a run must not proceed, or ``None``: it would write into a finished release.
-
-    A finished release is sealed by its MANIFEST. The message tells apart files the run
-    would *rewrite* (sealed in the MANIFEST, or present in the directory) from files it would
-    *add* (new to the release): either changes what the release holds.
-
-    Parameters
-    ----------
-    release_dir : path
-        ``results/{release}``.
-    outputs : list of str
-        Every file the run's jobs would write.
-    """
-    release_dir = Path(release_dir)
-    if not is_finished(release_dir):
+def _record_of(path: Path) -> dict | None:
+    try:
+        return read_provenance(path)
+    except ValueError:  # an unreadable sidecar: its hash tells the checks it was edited
         return None
-    root = release_dir.resolve()
-    inside = sorted(o for o in outputs if Path(o).resolve().is_relative_to(root)
-                    and Path(o).name != MANIFEST
-                    and not (_SKIP_DIRS & set(Path(o).resolve().relative_to(root).parts[:-1])))
-    if not inside:
-        return None
-    sealed = read_manifest(release_dir)
-
-    def rel(o: str) -> str:
-        return Path(o).resolve().relative_to(root).as_posix()
-
-    rewrite = [o for o in inside if rel(o) in sealed or Path(o).exists()]
-    add = [o for o in inside if o not in rewrite]
-
-    def listing(items: list[str]) -> str:
-        return "\n  ".join(items[:20]) + ("\n  ..." if len(items) > 20 else "")
-
-    parts = []
-    if rewrite:
-        parts.append(f"would rewrite {len(rewrite)} of its files:\n  {listing(rewrite)}")
-    if add:
-        parts.append(f"would add {len(add)} new file(s) to it (not in its {MANIFEST}):\n  "
-                     f"{listing(add)}")
-    return (
-        f"{release_dir} is a finished release (sealed by its {MANIFEST}) and this run "
-        + "\nand ".join(parts)
-        + "\nSet a new `release:` in config/config.yaml (or --config release=NAME) to make a new "
-        "release, write exploratory outputs outside the release (a display's go to "
-        "results/displays/), or pass --config force_release=True to change this one on purpose."
-    )
 
 
-def release_onstart(release_dir: str | Path, outputs: list[str], force: bool = False) -> None:
-    """The workflow's ``onstart``: refuse a run that would rewrite a finished release.
-
-    Unforced, a refusal (:func:`release_guard_message`) is printed and the run ends with
-    exit status 1 and no traceback. Forced, the release stops being finished before any file
-    of it is removed: its ``MANIFEST`` is set aside as ``MANIFEST.forced``, so a MANIFEST never
-    lists files a forced run removed; :func:`reseal_forced` (the workflow's ``onsuccess``)
-    seals the same files again once the run has succeeded and every one of them exists.
+def closure(tree: str | Path, targets: Iterable[str | Path]) -> list[Path]:
+    """The targets, their sidecars and every tree file their provenance reaches.
 
     Parameters
     ----------
-    release_dir : path
-        ``results/{release}``.
-    outputs : list of str
-        Every file the run's jobs would write.
-    force : bool
-        ``--config force_release=True``.
-
-    """
-    import sys
-
-    message = release_guard_message(release_dir, outputs)
-    if message is None:
-        return
-    if not force:
-        print(message, file=sys.stderr)
-        raise SystemExit(1)
-    os.replace(Path(release_dir) / MANIFEST, Path(release_dir) / FORCED_MANIFEST)
-    print(f"force_release: {release_dir} is not a finished release while this run rewrites it "
-          f"(MANIFEST set aside as {FORCED_MANIFEST}; sealed again when the run succeeds)",
-          file=sys.stderr)
-
-
-def reseal_forced(release_dir: str | Path) -> Path | None:
-    """After a successful forced run: seal again the files the set-aside MANIFEST listed.
-
-    Parameters
-    ----------
-    release_dir : path
-        ``results/{release}``.
+    tree : str or Path
+        The build tree (or a release).
+    targets : iterable of path
+        Files of the tree (absolute, or relative to the current directory).
 
     Returns
     -------
-    Path or None
-        The new ``MANIFEST``, or None when there was nothing to reseal or a listed file is
-        missing (the release then stays unfinished: a full run finishes it).
+    list of Path
+        Sorted files of the tree.
+    """
+    tree = Path(tree).resolve()
+    seen: set[Path] = set()
+    stack = [Path(t).resolve() for t in targets]
+    while stack:
+        path = stack.pop()
+        if path in seen or not path.is_file() or not path.is_relative_to(tree):
+            continue
+        seen.add(path)
+        sidecar = sidecar_path(path)
+        if sidecar.is_file():
+            stack.append(sidecar.resolve())
+        for entries in ((_record_of(path) or {}).get("inputs") or {}).values():
+            stack += [tree / e["path"] for e in entries if e.get(IN_TREE)]
+    return sorted(seen)
 
+
+def _inconsistent(tree: Path, files: list[Path]) -> list[str]:
+    """Files whose bytes differ from what their sidecar or their users recorded."""
+    problems = []
+    current = {p: file_sha256(p) for p in files}
+    for path in files:
+        record = _record_of(path)
+        if record is None:
+            continue
+        if path.name.endswith(".prov.json"):
+            for out in record.get("outputs") or []:
+                made = path.parent / out["path"]
+                if made in current and current[made] != out["sha256"]:
+                    problems.append(f"{made.relative_to(tree)}: differs from its sidecar "
+                                    f"{path.name} (edited since it was made)")
+        for entries in (record.get("inputs") or {}).values():
+            for e in entries:
+                used = tree / e["path"]
+                if e.get(IN_TREE) and used in current and current[used] != e["sha256"]:
+                    problems.append(f"{used.relative_to(tree)}: differs from the hash "
+                                    f"{path.relative_to(tree)} recorded for it")
+    return sorted(set(problems))
+
+
+@dataclass(frozen=True)
+class SealResult:
+    """What :func:`seal_release` did.
+
+    Attributes
+    ----------
+    manifest : Path
+        The release's MANIFEST.
+    written : bool
+        False when the release was already sealed with the same files (nothing written).
+    changes : list of str
+        With ``force``, what re-sealing changed (``changed: x``, ``added: y``, ``removed: z``).
+    """
+
+    manifest: Path
+    written: bool
+    changes: list[str] = field(default_factory=list)
+
+
+def _changes(old: dict[str, str], new: dict[str, str]) -> list[str]:
+    return ([f"changed: {k}" for k in sorted(old.keys() & new.keys()) if old[k] != new[k]]
+            + [f"added: {k}" for k in sorted(new.keys() - old.keys())]
+            + [f"removed: {k}" for k in sorted(old.keys() - new.keys())])
+
+
+def _listing(items: list[str], limit: int = 20) -> str:
+    return "\n  ".join(items[:limit]) + (f"\n  ... and {len(items) - limit} more"
+                                          if len(items) > limit else "")
+
+
+def seal_release(tree: str | Path, release_dir: str | Path, targets: Iterable[str | Path],
+                 force: bool = False) -> SealResult:
+    """Seal the build tree's targets as a release: checked, copied, listed in a MANIFEST.
+
+    Parameters
+    ----------
+    tree : str or Path
+        The build tree (:data:`BUILD_DIR`).
+    release_dir : str or Path
+        ``results/{release}``.
+    targets : iterable of path
+        The release's targets in the tree; with their sidecars and the tree files their
+        provenance reaches, they are what the release holds (:func:`closure`).
+    force : bool
+        Re-seal a sealed release whose files differ (the changes are returned).
+
+    Returns
+    -------
+    SealResult
+
+    Raises
+    ------
+    ReleaseError
+        When a file differs from what its sidecar or its users recorded (never sealed, even
+        forced), or the release is sealed with other files and ``force`` is off, or the
+        folder exists, is not a release and ``force`` is off.
+    """
+    tree, release_dir = Path(tree).resolve(), Path(release_dir)
+    files = closure(tree, targets)
+    bad = _inconsistent(tree, files)
+    if bad:
+        raise ReleaseError(f"refusing to seal {release_dir}: {len(bad)} file(s) of {tree} do "
+                           f"not match their provenance:\n  {_listing(bad)}\nRebuild them "
+                           "(snakemake --forcerun RULE) or restore them.")
+    new = {p.relative_to(tree).as_posix(): file_sha256(p) for p in files}
+    changes: list[str] = []
+    if is_finished(release_dir):
+        changes = _changes(read_manifest(release_dir), new)
+        if not changes:
+            return SealResult(release_dir / MANIFEST, written=False)
+        if not force:
+            raise ReleaseError(
+                f"{release_dir} is a sealed release and this build differs from it in "
+                f"{len(changes)} file(s):\n  {_listing(changes)}\nThe build is kept in {tree}: "
+                "set a new `release:` in config/config.yaml (or --config release=NAME) to seal "
+                "it as a new release (only the release job runs), or re-seal this one on "
+                f"purpose with `hapfid release {release_dir} --force`.")
+    elif release_dir.exists() and any(release_dir.iterdir()) and not force:
+        raise ReleaseError(f"{release_dir} exists and is not a sealed release (no MANIFEST): "
+                           "move it away, or choose another `release:`")
+    _write_release(tree, files, release_dir, new)
+    return SealResult(release_dir / MANIFEST, written=True, changes=changes)
+
+
+def _write_release(tree: Path, files: list[Path], release_dir: Path,
+                   manifest: dict[str, str]) -> None:
+    """Copy into a fresh folder, write its MANIFEST, then swap it in (no half release)."""
+    partial = release_dir.with_name(f".{release_dir.name}.partial")
+    shutil.rmtree(partial, ignore_errors=True)
+    for path in files:
+        target = partial / path.relative_to(tree)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(path, target)
+    (partial / MANIFEST).write_text("".join(f"{d}  {r}\n" for r, d in sorted(manifest.items())))
+    if release_dir.exists():
+        old = release_dir.with_name(f".{release_dir.name}.old")
+        shutil.rmtree(old, ignore_errors=True)
+        os.replace(release_dir, old)
+        os.replace(partial, release_dir)
+        shutil.rmtree(old)
+    else:
+        release_dir.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(partial, release_dir)
+
+
+@dataclass
+class ReleaseCheck:
+    """A release's files against its MANIFEST and their sidecars.
+
+    Attributes
+    ----------
+    edited : list of str
+        Listed files whose bytes differ from their MANIFEST hash (the file or the MANIFEST
+        line was edited, or the file was swapped in from elsewhere).
+    missing : list of str
+        Listed files that do not exist.
+    extra : list of str
+        Files in the release that its MANIFEST does not list.
+    inconsistent : list of str
+        Files that differ from what their sidecar or their users recorded.
+    """
+
+    edited: list[str] = field(default_factory=list)
+    missing: list[str] = field(default_factory=list)
+    extra: list[str] = field(default_factory=list)
+    inconsistent: list[str] = field(default_factory=list)
+
+    @property
+    def intact(self) -> bool:
+        """True when every file matches the MANIFEST and its provenance."""
+        return not (self.edited or self.missing or self.extra or self.inconsistent)
+
+    def lines(self, release: str) -> list[str]:
+        """One line per problem, naming the release and the file."""
+        return ([f"{release}: {p} does not match its MANIFEST hash (edited, or swapped in)"
+                 for p in self.edited]
+                + [f"{release}: {p} is listed in its MANIFEST but missing" for p in self.missing]
+                + [f"{release}: {p} is not listed in its MANIFEST (added since sealing)"
+                   for p in self.extra]
+                + [f"{release}: {p}" for p in self.inconsistent])
+
+
+def verify_release(release_dir: str | Path) -> ReleaseCheck:
+    """Check a sealed release: every file against its MANIFEST hash and its provenance.
+
+    Parameters
+    ----------
+    release_dir : str or Path
+        A sealed release directory.
+
+    Raises
+    ------
+    FileNotFoundError, ReleaseError
+        Without a MANIFEST, or with one that is not well formed (:func:`read_manifest`).
     """
     release_dir = Path(release_dir)
-    forced = release_dir / FORCED_MANIFEST
-    if not forced.is_file() or (release_dir / MANIFEST).exists():
-        return None
-    listed = [line.partition("  ")[2] for line in forced.read_text().splitlines() if line]
-    files = [release_dir / rel for rel in listed]
-    if not all(f.is_file() for f in files):
-        return None
-    path = write_manifest(release_dir, files)
-    forced.unlink()
-    return path
+    listed = read_manifest(release_dir)
+    present = {p.relative_to(release_dir).as_posix(): p for p in _tree_files(release_dir)}
+    check = ReleaseCheck(
+        missing=sorted(k for k in listed if k not in present),
+        extra=sorted(k for k in present if k not in listed),
+    )
+    check.edited = sorted(k for k in listed.keys() & present.keys()
+                          if file_sha256(present[k]) != listed[k])
+    check.inconsistent = _inconsistent(release_dir.resolve(),
+                                       [p.resolve() for p in present.values()])
+    return check
+
+
+def reseal_release(release_dir: str | Path, force: bool = False) -> SealResult:
+    """``hapfid release DIR``: check a sealed release; with ``force``, seal its files anew.
+
+    Parameters
+    ----------
+    release_dir : str or Path
+        A release directory: sealed, or a workflow release whose MANIFEST is gone.
+    force : bool
+        Write the MANIFEST from the files present (after checking them against their
+        provenance); the changes are returned.
+
+    Raises
+    ------
+    FileNotFoundError
+        When the folder does not exist or holds no workflow output (no provenance sidecar).
+    ReleaseError
+        When a file differs from its provenance, or (unforced) when the release is not
+        intact.
+    """
+    release_dir = Path(release_dir)
+    files = [p.resolve() for p in _tree_files(release_dir)] if release_dir.is_dir() else []
+    if not any(p.name.endswith(".prov.json") for p in files):
+        raise FileNotFoundError(f"{release_dir} is not a workflow release: it holds no "
+                                "provenance sidecar (*.prov.json); the workflow seals "
+                                "releases (snakemake --cores 2)")
+    bad = _inconsistent(release_dir.resolve(), files)
+    if bad:
+        raise ReleaseError(f"refusing to seal {release_dir}: {len(bad)} file(s) do not match "
+                           f"their provenance:\n  {_listing(bad)}")
+    new = {p.relative_to(release_dir.resolve()).as_posix(): file_sha256(p) for p in files}
+    old = read_manifest(release_dir) if is_finished(release_dir) else {}
+    changes = _changes(old, new)
+    if not changes:
+        return SealResult(release_dir / MANIFEST, written=False)
+    if not force:
+        raise ReleaseError(f"{release_dir} does not match its MANIFEST in {len(changes)} "
+                           f"file(s):\n  {_listing(changes)}\nRestore them, or re-seal on "
+                           f"purpose: hapfid release {release_dir} --force")
+    (release_dir / MANIFEST).write_text("".join(f"{d}  {r}\n" for r, d in sorted(new.items())))
+    return SealResult(release_dir / MANIFEST, written=True, changes=changes)
 
 
 @dataclass
@@ -232,6 +423,9 @@ class ReleaseDiff:
         Files whose bytes differ only in embedded provenance.
     moved : dict
         For each changed table, the cells that moved: ``(row, column, old, new)``.
+    tampered : list of str
+        One line per file of either release that does not match its MANIFEST or its
+        provenance (:func:`verify_release`): a release's own edits, before any comparison.
 
     """
 
@@ -241,15 +435,16 @@ class ReleaseDiff:
     metadata_only: list[str] = field(default_factory=list)
     #: table path -> list of (row, column, old, new) for numbers that moved
     moved: dict[str, list[tuple[int, str, str, str]]] = field(default_factory=dict)
+    tampered: list[str] = field(default_factory=list)
 
     @property
     def identical(self) -> bool:
-        """True when no file was added, removed or changed in content."""
-        return not (self.added or self.removed or self.changed)
+        """True when no file was added, removed, changed in content or tampered with."""
+        return not (self.added or self.removed or self.changed or self.tampered)
 
     def format(self) -> str:
         """Human-readable summary."""
-        out = []
+        out = [f"TAMPERED: {line}" for line in self.tampered]
         for title, items in (("added", self.added), ("removed", self.removed),
                              ("changed", self.changed)):
             out += [f"{title}: {p}" for p in items]
@@ -267,11 +462,14 @@ class ReleaseDiff:
 
 
 def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.0) -> ReleaseDiff:
-    """Compare two finished releases: by MANIFEST hash, then by content where hashes differ.
+    """Compare two sealed releases: each against its MANIFEST, then one against the other.
 
-    Content means the decoded pixels of a PNG (its PDF twin follows it), the cells of a
-    parquet or CSV table, the bytes of anything else. Provenance sidecars and the MANIFEST are
-    not compared (they always differ in their creation time); the files they describe are.
+    Each release is first verified (:func:`verify_release`): a file edited, missing, added or
+    swapped in since sealing is named in ``tampered``. The releases are then compared by
+    MANIFEST hash, and by content where hashes differ. Content means the decoded pixels of a
+    PNG (its PDF twin follows it), the cells of a parquet or CSV table, the bytes of anything
+    else. Provenance sidecars are not compared with each other (they differ in their creation
+    time); the files they describe are.
 
     Parameters
     ----------
@@ -285,9 +483,12 @@ def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.
     """
     a_dir, b_dir = Path(release_a), Path(release_b)
     a, b = read_manifest(a_dir), read_manifest(b_dir)
+    tampered = [line for folder in (a_dir, b_dir)
+                for line in verify_release(folder).lines(str(folder))]
     keys_a = {k for k in a if not k.endswith(".prov.json")}
     keys_b = {k for k in b if not k.endswith(".prov.json")}
-    diff = ReleaseDiff(added=sorted(keys_b - keys_a), removed=sorted(keys_a - keys_b))
+    diff = ReleaseDiff(added=sorted(keys_b - keys_a), removed=sorted(keys_a - keys_b),
+                       tampered=tampered)
     differing = sorted(k for k in keys_a & keys_b if a[k] != b[k])
     for rel in differing:
         moved = _moved_cells(a_dir / rel, b_dir / rel, rtol)

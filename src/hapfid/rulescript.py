@@ -31,6 +31,7 @@ from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from .provenance import provenance_record
+from .release import BUILD_DIR
 
 __all__ = ["JOB_ENVIRONMENT", "RuleScript", "output_stem", "run"]
 
@@ -142,6 +143,7 @@ class RuleScript:
             extra=extra,
             config=self.config,
             config_paths=config_paths,
+            tree=BUILD_DIR,
         )
 
 

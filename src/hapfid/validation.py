@@ -498,7 +498,14 @@ def check_release_name(name: Any, source: str = "config") -> str:
             f"{source}: field release: {short_repr(name)} is not a release name (one folder "
             "name under results/: letters, digits, '.', '_', '+', '-', starting with a letter "
             "or digit, no '/' and no '..'; e.g. --config release=0.2.0)"))
+    if name in _RESERVED_RELEASES:
+        raise ConfigError(f"{source}: field release: {name!r} is reserved (results/{name}/ "
+                          "holds the workflow's own files); choose another, e.g. 0.2.0")
     return name
+
+
+#: Folders under results/ that are not releases: the build tree and display outputs.
+_RESERVED_RELEASES = frozenset({"build", "displays", "benchmarks"})
 
 
 def _bands(node: Any, path: tuple[str, ...]) -> list[tuple[str, list]]:

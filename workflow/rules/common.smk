@@ -14,6 +14,7 @@ import os
 import sys
 from importlib.metadata import version as _package_version
 
+from hapfid.release import BUILD_DIR
 from hapfid.rulescript import JOB_ENVIRONMENT
 from hapfid.validation import check_release_name
 
@@ -41,11 +42,14 @@ for _name, _value in JOB_ENVIRONMENT.items():
     os.environ.setdefault(_name, _value)
 
 RELEASE = check_release_name(config["release"] or _package_version("hapfid"))
-OUT = f"results/{RELEASE}"
+# Every rule writes into the open build tree; the `release` rule seals it as RELEASE_DIR
+# (release.smk, decision 0023).
+OUT = BUILD_DIR
+RELEASE_DIR = f"results/{RELEASE}"
 
 
 def out(name):
-    """Path of an output under the release directory."""
+    """Path of an output under the build tree."""
     return f"{OUT}/{name}"
 
 

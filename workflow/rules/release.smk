@@ -1,22 +1,18 @@
-# Releases: results/{release}/ is finished (MANIFEST written) when a run of `all` has made every
-# default target; the MANIFEST seals exactly those targets and the outputs they were made from.
-# After that, a run that would rewrite or add files in it is refused (see hapfid.release).
-import os
-
+# Releases (decision 0023): every rule writes into the open build tree results/build/, where
+# Snakemake reruns exactly what a change touches; the `release` rule then seals the paper's
+# targets, and every build file their provenance reaches, as results/{release}/ with a
+# MANIFEST. A sealed release is never written again: sealing a build that differs from it is
+# refused (set a new `release:`, and only this rule runs), an identical build is a no-op.
 from snakemake.exceptions import WorkflowError
 
 from hapfid.capture.layout import not_made_by_workflow
-from hapfid.release import release_onstart, reseal_forced, write_manifest
 
 
 onstart:
-    # A simulated capture job would replace a file the workflow did not make (a device
-    # capture under a reserved name sim<N>): refuse before Snakemake removes it.
+    # sim<N> names are reserved for the workflow's simulated runs: a file there that the
+    # simulator did not write (a device capture, one copied in by hand) is never replaced.
     foreign = not_made_by_workflow(
-        f
-        for job in workflow.dag.needrun_jobs()
-        if job.rule.name.startswith("capture_simulated_")
-        for f in job.output
+        f for files in CAPTURE_JOBS.values() for runs in files.values() for f in runs
     )
     if foreign:
         raise WorkflowError(
@@ -24,34 +20,30 @@ onstart:
             + "\n  ".join(foreign)
             + "\nsim<N> names are reserved for simulated runs: rename these (e.g. dev<N>.parquet)."
         )
-    planned = [str(f) for job in workflow.dag.needrun_jobs() for f in job.output]
-    release_onstart(OUT, planned, force=config.get("force_release", False))
 
 
-def paper_files(dag):
-    """The paper's targets and every output they were made from, if this run built `all`.
-
-    Exploratory outputs requested beside `all` (or in an earlier run) are not among them, so
-    they are never sealed into the release's MANIFEST; displays write outside the release.
-    """
-    jobs = [job for job in dag.jobs if job.rule.name == "all"]
-    if not jobs:
-        return None
-    files, seen, stack = {str(f) for f in rules.all.input}, set(), jobs
-    while stack:
-        job = stack.pop()
-        for dep in dag.dependencies[job]:
-            if dep not in seen:
-                seen.add(dep)
-                stack.append(dep)
-                files.update(str(f) for f in dep.output)
-    return files
-
-
-onsuccess:
-    resealed = reseal_forced(OUT)  # a forced run set the MANIFEST aside (decision 0044)
-    if resealed:
-        print(f"release sealed again: {resealed}")
-    sealed = paper_files(workflow.dag)
-    if sealed is not None and all(os.path.exists(f) for f in rules.all.input):
-        print(f"release finished: {write_manifest(OUT, sealed)}")
+rule release:
+    message:
+        f"Seal the build as release {RELEASE} (results/{RELEASE}/ with its MANIFEST)"
+    input:
+        rules.theory_all.input,
+        rules.capture_all.input,
+        rules.estimate_all.input,
+        rules.diagrams_all.input,
+        rules.sweep_all.input,
+        rules.characterize_all.input,
+        rules.perception_all.input,
+        rules.atlas_all.input,
+    output:
+        # a receipt outside the release: Snakemake removes a job's outputs before it runs,
+        # and a sealed release must never be touched by that
+        receipt=f"results/.receipts/{RELEASE}.json",
+    params:
+        release_dir=RELEASE_DIR,
+    log:
+        out("logs/release.log"),
+    localrule: True
+    conda:
+        "../envs/hapfid.yaml"
+    script:
+        "../../scripts/release_seal.py"

@@ -8,15 +8,11 @@ properties:
     type: [string, "null"]
     pattern: "^[A-Za-z0-9][A-Za-z0-9._+-]{0,63}$"
     description: >
-      Name of the release directory results/{release}/ (one folder name: no '/', no '..');
-      null means the package version.
+      Name of the release directory results/{release}/ (one folder name: no '/', no '..';
+      not build, displays or benchmarks); null means the package version. The workflow builds
+      in results/build/ and seals the build as this release; a sealed release is never
+      written again (decision 0023).
     default: null
-  force_release:
-    type: boolean
-    description: >
-      Allow a run to rewrite files of a finished release (one with a MANIFEST). Off by default:
-      a finished release is immutable; change `release` to make a new one.
-    default: false
   theory:
     type: object
     description: Rendered-dynamics figures (paper sections 2-4 and the Appendix).

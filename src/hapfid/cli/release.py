@@ -27,6 +27,7 @@ def _run_audit(args: argparse.Namespace) -> int:
     import yaml
 
     from ..audit import audit, format_audit
+    from ..exceptions import ReleaseError
 
     root = Path(args.root)
     config = None
@@ -36,6 +37,9 @@ def _run_audit(args: argparse.Namespace) -> int:
             config = yaml.safe_load(config_file.read_text())
     try:
         node = audit(args.path, root=root, config=config)
+    except ReleaseError as exc:  # its release's MANIFEST is not well formed: tampered
+        print(f"hapfid audit: TAMPERED: {exc}", file=sys.stderr)
+        return 1
     except (FileNotFoundError, ValueError) as exc:
         print(f"hapfid audit: {exc}", file=sys.stderr)
         return 2
@@ -58,11 +62,15 @@ def _release_dir(name: str) -> Path:
 
 
 def _run_diff(args: argparse.Namespace) -> int:
+    from ..exceptions import ReleaseError
     from ..release import diff_releases
 
     try:
         diff = diff_releases(_release_dir(args.release_a), _release_dir(args.release_b),
                              rtol=args.rtol)
+    except ReleaseError as exc:
+        print(f"hapfid diff: TAMPERED: {exc}", file=sys.stderr)
+        return 1
     except FileNotFoundError as exc:
         print(f"hapfid diff: {exc}", file=sys.stderr)
         return 2
@@ -70,14 +78,30 @@ def _run_diff(args: argparse.Namespace) -> int:
     return 0 if diff.identical else 1
 
 
-@subcommand("release", "write the MANIFEST of a release directory (the workflow does this)")
+@subcommand("release", "check a sealed release against its MANIFEST (--force: seal it anew)")
 def _release(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("release", help="results/{release} directory or release name")
+    parser.add_argument("--force", action="store_true",
+                        help="write the MANIFEST from the files present, after checking each "
+                             "against its provenance, and list what changed")
     return _run_release
 
 
 def _run_release(args: argparse.Namespace) -> int:
-    from ..release import write_manifest
+    from ..exceptions import ReleaseError
+    from ..release import reseal_release
 
-    print(write_manifest(_release_dir(args.release)))
+    folder = _release_dir(args.release)
+    try:
+        result = reseal_release(folder, force=args.force)
+    except ReleaseError as exc:
+        print(f"hapfid release: {exc}", file=sys.stderr)
+        return 1
+    except FileNotFoundError as exc:
+        print(f"hapfid release: {exc}", file=sys.stderr)
+        return 2
+    for line in result.changes:
+        print(f"re-sealed, {line}")
+    state = "sealed anew" if result.written else "sealed and intact"
+    print(f"{folder}: {state} ({result.manifest})")
     return 0

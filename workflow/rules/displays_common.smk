@@ -3,17 +3,17 @@
 import glob
 import re
 
-from hapfid.capture.layout import scene_name, variant_names
+from hapfid.display import DISPLAYS_DIR
+from hapfid.display_scenes import display_door
 
 DISP = config.get("displays", {})
-DISPLAYS_DIR = "results/displays"
+# Every display scene through the door the `hapfid` commands use, now, before any job starts:
+# a scene `hapfid margin` refuses ends the parse with its one-line message (decision 0175).
+DISPLAYS = display_door(DISP.get("scenes", []))
 # display name (the scene's `name`) -> scene file
-# (names read from the YAML alone at parse time: the rules validate the scenes themselves)
-DISPLAY_SCENES = {scene_name(path): str(path) for path in DISP.get("scenes", [])}
+DISPLAY_SCENES = DISPLAYS.scenes
 # condition (variant name) -> display name
-DISPLAY_CONDITIONS = {
-    variant: name for name, path in DISPLAY_SCENES.items() for variant in variant_names(path)
-}
+DISPLAY_CONDITIONS = DISPLAYS.conditions
 
 
 def display_path(name):

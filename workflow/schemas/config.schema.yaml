@@ -284,7 +284,9 @@ properties:
     properties:
       scenes:
         type: array
-        description: Scene files (YAML, any path) of your displays.
+        description: >
+          Scene files (YAML) of your displays: absolute, or relative to the project root (the
+          workflow's working directory); each is validated as `hapfid margin FILE` does.
         items: {type: string}
         default: []
       models:

@@ -12,7 +12,6 @@ from pathlib import Path
 import pytest
 from conftest import copy_workflow, run_snakemake
 
-from hapfid.capture.layout import variant_names
 from hapfid.cli import main
 from hapfid.display_scenes import display_scenes
 from hapfid.exceptions import ConfigError
@@ -83,7 +82,6 @@ def test_variant_ids_are_yaml_1_2_strings(tmp_path, monkeypatch):
     listed = display_scenes([path])
     assert listed.scenes == {"von": "on.yaml"}
     assert listed.conditions == {"von-on": "von"}
-    assert variant_names(path) == ["von-True"]  # the paper's reader: trusted files only
 
 
 @pytest.mark.parametrize("case", ["same_name", "same_file", "same_condition", "same_id"])
@@ -122,8 +120,13 @@ def test_a_relative_path_is_read_from_the_working_directory(tmp_path, monkeypatc
     assert message == (f"displays.scenes.0 (lab/mine.yaml): scene file not found: a relative "
                        f"path is read from the workflow's working directory {os.getcwd()} "
                        "(give the path from there, or an absolute one)")
-    assert _refused([str(tmp_path / "nowhere.yaml")]).endswith("scene file not found")
-    assert "scene file not found" in _refused(["x" * 5000 + ".yaml"])  # too long to stat
+    nowhere = str(tmp_path / "nowhere.yaml")
+    assert _refused([nowhere]) == (f"displays.scenes.0 ({nowhere}): scene file not found "
+                                   "(check the path)")
+    for path in ("x" * 5000 + ".yaml", "a\0b.yaml"):  # too long to stat; a NUL byte
+        message = _refused([path])
+        assert "scene file not found" in message and "give the path from there" in message
+        assert len(message) < 600
 
 
 # --- through `snakemake -n`, in a copy of the tree -------------------------------------

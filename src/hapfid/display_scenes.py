@@ -38,6 +38,7 @@ from .validation import bounded
 
 __all__ = ["DisplayScenes", "display_door", "display_scenes"]
 
+
 @dataclass(frozen=True)
 class DisplayScenes:
     """The listed displays, as the workflow's ``displays`` rules use them.
@@ -76,9 +77,9 @@ def _is_file(path: str) -> bool:
 def _load(index: int, path: str) -> Scene:
     """The scene of entry ``index``, or :class:`ConfigError` with the CLI's message."""
     if not _is_file(path):
-        where = ("" if Path(path).is_absolute() else ": a relative path is read from the "
-                 f"workflow's working directory {os.getcwd()} (give the path from there, or "
-                 "an absolute one)")
+        where = (" (check the path)" if Path(path).is_absolute() else ": a relative path is "
+                 f"read from the workflow's working directory {os.getcwd()} (give the path "
+                 "from there, or an absolute one)")
         raise ConfigError(bounded(f"{_where(index, path)}: scene file not found{where}"))
     try:
         with warnings.catch_warnings():

@@ -6,11 +6,14 @@ Every case is refused by the function the workflow calls when it is parsed, with
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 import pytest
 from conftest import copy_workflow, run_snakemake
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hapfid.cli import main
 from hapfid.display_scenes import display_scenes
@@ -102,6 +105,28 @@ def test_names_that_would_collide_are_refused_naming_both(case, tmp_path, monkey
     assert {"same_name": "both named 'twin'", "same_file": "list it once",
             "same_condition": "variant named 'twin-on'",
             "same_id": "two variants are named 'ids-on'"}[case] in message
+
+
+# names near the safe ones: path separators, dots, dashes, and any text
+NAMES = st.one_of(st.from_regex(r"[A-Za-z0-9._/\\-]{1,8}", fullmatch=True), st.text(max_size=8))
+
+
+@settings(max_examples=30, deadline=None)
+@given(name=NAMES, variant=NAMES)
+def test_every_accepted_name_is_one_folder(name, variant, tmp_path_factory):
+    folder = tmp_path_factory.getbasetemp()
+    path = folder / "fuzz_scene.yaml"
+    extra = f"variants:\n  - {{id: {json.dumps(variant)}, label: v, set: {{}}}}\n"
+    path.write_text(f"name: {json.dumps(name)}\n{BODY}{extra}")
+    try:
+        listed = display_scenes([str(path)])
+    except ConfigError as exc:
+        assert str(exc).startswith("displays.scenes.0") and "\n" not in str(exc)
+        return
+    for display, under in [*((d, "results/displays") for d in listed.scenes),
+                           *((c, "data/captures") for c in listed.conditions)]:
+        root = (folder / under).resolve()
+        assert (root / display).resolve().parent == root, display
 
 
 def test_a_relative_path_is_read_from_the_working_directory(tmp_path, monkeypatch):

@@ -91,6 +91,7 @@ def hard_impedance(kwargs, band):
     return hapfid.closed_loop_impedance(scene, w), w
 
 
+@pytest.mark.dispatch
 @pytest.mark.parametrize("weight", ["linear", "log", "per_decade"])
 @pytest.mark.parametrize(("kwargs", "band"), HARD, ids=HARD_IDS)
 def test_hard_cases_are_certified_and_agree_with_cvxpy(kwargs, band, weight):
@@ -145,6 +146,7 @@ def test_random_displays_agree_with_cvxpy(K, B, b, delay_ms, cutoff, weight):
     assert_agree(new, reference(Z, w, weight, band), Z, w, band, weight)
 
 
+@pytest.mark.dispatch
 @pytest.mark.parametrize("terms", ["BK", "MB", "B"])
 def test_restricted_models_agree_with_cvxpy(terms):
     Z, w = hard_impedance({"K": 300.0, "B": 2.0, "delay_s": 0.01, "cutoff_rad_s": 300.0},
@@ -158,6 +160,7 @@ def test_restricted_models_agree_with_cvxpy(terms):
     assert_agree(new, ref, Z, w, (w[0], w[-1]))
 
 
+@pytest.mark.dispatch
 def test_batch_equals_one_fit_per_scene():
     w = characterization_grid((0.1, 1000.0), 400)
     Zs = np.array([hapfid.closed_loop_impedance(
@@ -217,6 +220,7 @@ def test_cvxpy_is_used_when_configured():
         fit_mbk(Z, w, method="simplex")
 
 
+@pytest.mark.dispatch
 @pytest.mark.parametrize("weight", ["linear", "per_decade"])
 def test_numpy_and_compiled_iterations_agree(weight, monkeypatch):
     # Without numba the numpy iteration and longdouble certificate run (CI may not install

@@ -204,6 +204,7 @@ def doctest_modules() -> list[str]:
     return found
 
 
+@pytest.mark.dispatch
 @pytest.mark.parametrize("modname", doctest_modules())
 def test_examples_in_docstrings_run(modname, tmp_path, monkeypatch):
     # Examples use repository-relative paths (config/scenes/..., examples/...) and may write

@@ -12,6 +12,8 @@ from hapfid.characterize.mbk import fit_mbk, mbk_impedance
 from hapfid.characterize.quadrature import characterization_grid
 from hapfid.exceptions import CharacterizationError
 
+pytestmark = pytest.mark.dispatch  # the certificate under another CPU, too
+
 
 @pytest.mark.parametrize(
     ("M", "B", "K", "band"),

@@ -81,6 +81,21 @@ def test_every_sidecar_lists_files_that_exist(workdir):
         assert REQUIRED_SIDECAR_KEYS <= set(record), path
 
 
+def test_every_output_of_the_release_audits_ok(workdir, monkeypatch):
+    # in place, against the current config: no STALE cried on a build nothing changed since
+    from hapfid.audit import audit, format_audit
+    from hapfid.release import read_manifest, verify_release
+
+    monkeypatch.chdir(workdir)
+    config = yaml.safe_load((workdir / "config" / "config.yaml").read_text())
+    assert verify_release(results(workdir)).intact
+    outputs = [k for k in read_manifest(results(workdir)) if not k.endswith(".prov.json")]
+    assert len(outputs) > 50
+    for rel in outputs:
+        node = audit(results(workdir) / rel, root=workdir, config=config)
+        assert not node.problems, format_audit(node)
+
+
 def test_second_run_does_no_work(workdir):
     dry = subprocess.run([*SNAKEMAKE, "-n", "--cores", "2"], cwd=workdir, capture_output=True,
                          text=True, timeout=300)

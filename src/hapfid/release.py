@@ -325,7 +325,13 @@ class ReleaseCheck:
         return not (self.edited or self.missing or self.extra or self.inconsistent)
 
     def lines(self, release: str) -> list[str]:
-        """One line per problem, naming the release and the file."""
+        """One line per problem, naming the release and the file.
+
+        Parameters
+        ----------
+        release : str
+            The release's name or folder, as the lines should name it.
+        """
         return ([f"{release}: {p} does not match its MANIFEST hash (edited, or swapped in)"
                  for p in self.edited]
                 + [f"{release}: {p} is listed in its MANIFEST but missing" for p in self.missing]

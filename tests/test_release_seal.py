@@ -91,6 +91,12 @@ def test_a_release_holds_its_targets_and_what_they_were_made_from(sealed):
     assert Path("results/r1/MANIFEST").stat().st_mtime_ns == before
 
 
+def test_a_targets_twins_come_with_it(sealed):
+    # the figure's PNG and the table's other formats: listed by the sidecar of the target
+    seal_release(BUILD, "results/twins", [BUILD / "table9_demo.csv", BUILD / "fig99_demo.pdf"])
+    assert set(read_manifest("results/twins")) == set(read_manifest("results/r1"))
+
+
 def test_a_sealed_release_is_never_overwritten_by_a_changed_build(sealed):
     _build(sealed, K=60.0)
     with pytest.raises(ReleaseError, match=r"(?s)sealed release.*changed: table9_demo.csv"

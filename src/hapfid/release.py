@@ -139,7 +139,11 @@ def _record_of(path: Path) -> dict | None:
 
 
 def closure(tree: str | Path, targets: Iterable[str | Path]) -> list[Path]:
-    """The targets, their sidecars and every tree file their provenance reaches.
+    """The targets, their sidecars, the files those list and every tree file reached.
+
+    A sidecar lists every file of its output stem (a figure's PDF and PNG), so a target's
+    twin comes with it; the inputs a record flags :data:`~hapfid.provenance.IN_TREE` are
+    followed in turn.
 
     Parameters
     ----------
@@ -164,8 +168,11 @@ def closure(tree: str | Path, targets: Iterable[str | Path]) -> list[Path]:
         sidecar = sidecar_path(path)
         if sidecar.is_file():
             stack.append(sidecar.resolve())
-        for entries in ((_record_of(path) or {}).get("inputs") or {}).values():
+        record = _record_of(path) or {}
+        for entries in (record.get("inputs") or {}).values():
             stack += [tree / e["path"] for e in entries if e.get(IN_TREE)]
+        if path.name.endswith(".prov.json"):
+            stack += [path.parent / o["path"] for o in record.get("outputs") or []]
     return sorted(seen)
 
 

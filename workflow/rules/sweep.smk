@@ -51,3 +51,4 @@ rule sweep_summary:
 rule sweep_all:
     input:
         expand(out("sweeps/{sweep}_summary.pdf"), sweep=SWEEPS),
+        expand(out("sweeps/{sweep}.parquet"), sweep=SWEEPS),

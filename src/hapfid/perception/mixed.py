@@ -35,11 +35,15 @@ import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
 from .experiments import EXPERIMENTS, experiment
 from .statistics import Parameter, StatisticsError, fit_sigmoid
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "SIGMOID_METHODS",
@@ -56,8 +60,8 @@ __all__ = [
 SIGMOID_METHODS = ("jackknife", "bootstrap")
 _TABLE_COLUMNS = (
     "experiment", "parameter", "estimate", "CI low (paper, pooled)", "CI high (paper, pooled)",
-    "CI low (participant-aware)", "CI high (participant-aware)", "participant-aware method",
-    "participants",
+    "CI low (participant-aware)", "CI high (participant-aware)",
+    "participant-aware unbounded end", "participant-aware method", "participants",
 )
 
 
@@ -82,6 +86,10 @@ class ParticipantFit:
     mixedlm_parameters : tuple of Parameter
         Linear fits: statsmodels MixedLM's Wald intervals (t on N - 1), for comparison;
         empty when MixedLM was not fitted.
+    unbounded : tuple of (str, str)
+        The interval ends the data do not bound, as (parameter, ``"low"`` or ``"high"``):
+        the reported end is then the edge of the parameter's range (0 for the sigmoid's
+        slope, ``inf``), not a number the test found (decision record 0125).
 
     """
 
@@ -92,6 +100,12 @@ class ParticipantFit:
     confidence: float
     notes: tuple[str, ...] = ()
     mixedlm_parameters: tuple[Parameter, ...] = ()
+    unbounded: tuple[tuple[str, str], ...] = ()
+
+    def bounded(self, name: str) -> tuple[bool, bool]:
+        """Whether the data bound the interval of ``name`` from below and from above."""
+        self[name]
+        return (name, "low") not in self.unbounded, (name, "high") not in self.unbounded
 
     def __getitem__(self, name: str) -> Parameter:
         """The parameter called ``name``."""
@@ -116,6 +130,75 @@ class ParticipantStatistics:
 
     experiment: str
     fit: ParticipantFit
+
+    #: Unit of each column of :meth:`to_frame` (``""``: dimensionless; None: text and flags).
+    FRAME_UNITS: ClassVar[dict[str, str | None]] = {
+        "experiment": None, "model": None, "method": None, "parameter": None,
+        "estimate": "the row's unit", "ci_low": "the row's unit", "ci_high": "the row's unit",
+        "ci_low_bounded": None, "ci_high_bounded": None, "unit": None, "confidence": "",
+        "participants": "", "notes": None,
+    }
+
+    def to_frame(self) -> pd.DataFrame:
+        """The participant-aware fit as a table, one row per parameter.
+
+        Returns
+        -------
+        pandas.DataFrame
+            The experiment, the model and its interval ``method``, each parameter's
+            ``estimate``, ``ci_low``, ``ci_high`` in its ``unit``, and whether the data bound
+            each end (``ci_low_bounded``, ``ci_high_bounded``: False where the end is the edge
+            of the parameter's range, 0 or ``inf``, because no value beyond is rejected
+            stably); ``notes`` is JSON text. Units in ``frame.attrs["units"]``;
+            :meth:`from_frame` gives the statistics back exactly (MixedLM's cross-check
+            intervals are not part of it).
+
+        """
+        from .._frames import dumps, frame
+
+        f = self.fit
+        rows = []
+        for p in f.parameters:
+            low_bounded, high_bounded = f.bounded(p.name)
+            rows.append({
+                "experiment": self.experiment, "model": f.model, "method": f.method,
+                "parameter": p.name, "estimate": p.estimate, "ci_low": p.ci_low,
+                "ci_high": p.ci_high, "ci_low_bounded": low_bounded,
+                "ci_high_bounded": high_bounded, "unit": p.unit, "confidence": f.confidence,
+                "participants": f.n_participants, "notes": dumps(list(f.notes)),
+            })
+        return frame({k: [r[k] for r in rows] for k in self.FRAME_UNITS}, self.FRAME_UNITS)
+
+    @classmethod
+    def from_frame(cls, frame: pd.DataFrame) -> list[ParticipantStatistics]:
+        """The statistics of a :meth:`to_frame` table (one per experiment, in table order).
+
+        Parameters
+        ----------
+        frame : pandas.DataFrame
+            Rows written by :meth:`to_frame` (of one or several experiments).
+
+        Returns
+        -------
+        list of ParticipantStatistics
+
+        """
+        import json
+
+        out = []
+        for name, rows in frame.groupby("experiment", sort=False):
+            r = rows.iloc[0]
+            params = tuple(Parameter(str(p.parameter), float(p.estimate), float(p.ci_low),
+                                     float(p.ci_high), str(p.unit))
+                           for p in rows.itertuples(index=False))
+            unbounded = tuple((str(p.parameter), end) for p in rows.itertuples(index=False)
+                              for end, ok in (("low", p.ci_low_bounded),
+                                              ("high", p.ci_high_bounded)) if not bool(ok))
+            fit = ParticipantFit(str(r.model), params, str(r.method), int(r.participants),
+                                 float(r.confidence), tuple(json.loads(r.notes)),
+                                 unbounded=unbounded)
+            out.append(cls(str(name), fit))
+        return out
 
 
 def fit_linear_mixed(
@@ -326,13 +409,20 @@ def fit_sigmoid_clustered(
     failed = len(thetas) - len(good)
     notes = (f"{failed} of {len(thetas)} resamples did not fit",) if failed else ()
     level = 0.5 + confidence / 2
+    unbounded: list[tuple[str, str]] = []
     if len(good) < 2:
         low = high = np.full(4, np.nan)
     elif method == "jackknife":
         low, high = jackknife_interval(full, good, n_groups, confidence)
         # The slope's jackknife Wald interval under-covers with few participants (0.91 at
         # N = 8 on log scale): the participant score test, inverted (decision record 0125).
-        low[3], high[3] = slope_score_interval(x, y, g, full, confidence=confidence)
+        search = _slope_score_search(x, y, g, full, confidence=confidence)
+        low[3], high[3] = search.interval
+        for end, why in zip(("low", "high"), search.why, strict=True):
+            if why and np.isfinite(search.interval[0]):
+                unbounded.append((names[3], end))
+                notes += (f"{names[3]}: {'lower' if end == 'low' else 'upper'} end unbounded "
+                          f"({why})",)
     else:
         low, high = np.quantile(good, [1 - level, level], axis=0)
     params = tuple(
@@ -342,7 +432,8 @@ def fit_sigmoid_clustered(
     text = (f"pooled fit; leave-one-participant-out jackknife, t({n_groups - 1}); "
             f"slope: participant score test inverted, t({n_groups - 1})" if method == "jackknife"
             else f"pooled fit; participant cluster bootstrap ({n_boot} resamples), percentile")
-    return ParticipantFit("sigmoid", params, text, n_groups, confidence, notes)
+    return ParticipantFit("sigmoid", params, text, n_groups, confidence, notes,
+                          unbounded=tuple(unbounded))
 
 
 def slope_score_interval(
@@ -363,10 +454,31 @@ def slope_score_interval(
     projected out, ``u_p = g_p,s - I_sn I_nn^-1 g_p,n``) is one observation, and
     ``t(s0) = mean(u) / (sd(u) / sqrt(N))``. The interval is the connected set of ``s0``
     around the estimate where ``|t(s0)| <= t(1 - a/2, N - 1)``. For a straight line the
-    efficient score of participant p is ``Sxx (b_p - b0)``, so the interval is the
+    efficient score of participant p is ``Sxx (b_p - b0)``, so the interval is exactly the
     two-stage one of the delay regressions (:func:`fit_linear_mixed`); for the sigmoid it
     follows the curve's non-linearity instead of a Wald approximation, which is what the
     jackknife's log-scale Wald interval misses with few participants (decision record 0125).
+
+    The numerics are robust by construction (decision record 0125). The refit with the slope
+    held is separable: for a midpoint the plateaus are a two-column least-squares fit in
+    closed form, and the midpoint maximizes the variance that fit explains, searched on a
+    grid half a curve width apart around every level and then solved from its
+    stationarity condition by bisection. It starts from nothing of the estimate, never
+    returns NaN, and flags a refit whose midpoint runs to the edge of the search (no
+    interior optimum) or whose objective is flat there. The efficient score projects the
+    slope's column off the nuisance columns by twice-iterated Gram-Schmidt on the accurately
+    evaluated ``phi``, ``1 - phi`` and ``phi (1 - phi)`` (no LAPACK call, so no singular
+    matrix or SVD failure on any CPU), with a bound on its rounding error propagated to t.
+    The test at ``s0`` is *decided* where ``|t|`` is farther from the critical value than
+    that bound and the refit is regular; elsewhere it is undecided and does not reject.
+
+    An end is reported only where the statistic crosses the critical value stably: the first
+    decided rejection walking out from the estimate, with a decided acceptance on the grid
+    before it, the crossing refined by Brent's method and decided on both sides at a relative
+    distance of ``1e-7``. Otherwise the end is unbounded: 0 (low) or ``inf`` (high). This is
+    what happens when the curve steepens into a step between two levels: the score vanishes
+    like ``exp(-slope)``, t tends to a limit inside the critical values, and beyond some
+    slope it is rounding noise that may cross them anywhere (issue 30).
 
     Parameters
     ----------
@@ -387,124 +499,294 @@ def slope_score_interval(
     Returns
     -------
     tuple of float
-        (low, high); ``high = inf`` when no slope up to ``span`` times the estimate is
-        rejected (a step between two levels fits as well as the estimate).
+        (low, high); ``low = 0`` or ``high = inf`` where the end is unbounded: no slope up to
+        ``span`` times the estimate (down to ``1 / span`` of it) is rejected stably. (NaN, NaN)
+        when the estimate is not a finite, positive slope or the data are not finite.
 
     """
+    return _slope_score_search(x, y, groups, estimate, confidence=confidence, span=span,
+                               grid=grid).interval
+
+
+@dataclass(frozen=True)
+class _SlopeSearch:
+    """The score search of :func:`slope_score_interval`, with what it saw on its grid."""
+
+    interval: tuple[float, float]
+    slopes: np.ndarray  # the grid
+    t: np.ndarray  # the score statistic on it (NaN where not computed)
+    noise: np.ndarray  # bound on t's rounding error (inf where not computed)
+    verdict: np.ndarray  # 1 decided rejected, -1 decided accepted, 0 undecided
+    critical: float
+    why: tuple[str, str]  # per end: "" (bounded) or why it is unbounded
+
+
+#: Relative distance from a refined end at which the test must be decided on both sides.
+_END_CHECK = 1e-7
+#: Midpoint candidates of the refit: offsets from every level in curve widths 1/(ln10 slope).
+_MID_OFFSETS = np.arange(-20.0, 20.25, 0.5)
+_EPS = float(np.finfo(float).eps)
+_REFIT_OK, _REFIT_EDGE, _REFIT_FLAT, _REFIT_DEGENERATE = 0, 1, 2, 3
+
+
+def _slope_score_search(x, y, groups, estimate, *, confidence=0.95, span=30.0,
+                        grid=81) -> _SlopeSearch:
     from scipy import optimize, stats
 
     x, y = np.asarray(x, float).ravel(), np.asarray(y, float).ravel()
     g = np.unique(np.asarray(groups).astype(str), return_inverse=True)[1]
-    n_groups = int(g.max()) + 1
+    n_groups = int(g.max()) + 1 if g.size else 0
+    q = float(stats.t.ppf(0.5 + confidence / 2, max(n_groups - 1, 1)))
+    theta = np.asarray(estimate, float).ravel()
+    nothing = np.zeros(0)
+    if (theta.size != 4 or not np.all(np.isfinite(theta)) or not theta[3] > 0
+            or n_groups < 2 or x.shape != y.shape or g.shape != x.shape
+            or not (np.all(np.isfinite(x)) and np.all(np.isfinite(y)))):
+        return _SlopeSearch((math.nan, math.nan), nothing, nothing, nothing, nothing, q,
+                            ("no finite estimate or data", "no finite estimate or data"))
     member = np.eye(n_groups)[g]  # points x participants
-    q = float(stats.t.ppf(0.5 + confidence / 2, n_groups - 1))
-    theta = np.asarray(estimate, float)
     slopes = theta[3] * np.exp(np.linspace(-np.log(span), np.log(span), grid))
     centre = int(np.argmin(np.abs(slopes - theta[3])))
-    start = np.repeat(theta[None, :], grid, axis=0)
-    start[:, 3] = slopes
-    fitted = _fit_slope_fixed(x, y, start)
-    t = _score_t(x, y, member, fitted)
 
-    def excess(log_s: float, near: np.ndarray) -> float:
-        th = near.copy()[None, :]
-        th[0, 3] = np.exp(log_s)
-        t0 = _score_t(x, y, member, _fit_slope_fixed(x, y, th))[0]
-        return float(abs(t0) - q) if np.isfinite(t0) else -q  # a failed refit: not rejected
+    def test(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        fitted, status = _refit_slope_fixed(x, y, s)
+        t, noise = _score_t(x, y, member, fitted)
+        verdict = np.zeros(s.size, int)
+        regular = (status == _REFIT_OK) & np.isfinite(t) & np.isfinite(noise)
+        verdict[regular & (np.abs(t) - noise > q)] = 1
+        verdict[regular & (np.abs(t) + noise <= q)] = -1
+        return t, noise, verdict
 
-    ends = []
-    for steps in (range(centre - 1, -1, -1), range(centre + 1, grid)):
-        inner = centre
+    t, noise, verdict = test(slopes)
+
+    def excess(log_s: float) -> float:
+        t0, _, v0 = test(np.array([math.exp(log_s)]))
+        return float(abs(t0[0]) - q) if v0[0] != 0 else -q  # undecided: not rejected
+
+    ends, why = [], []
+    for steps, bound in ((range(centre - 1, -1, -1), 0.0), (range(centre + 1, grid), math.inf)):
+        inner, end, reason = centre, bound, "no slope in the search is rejected stably"
         for k in steps:
-            if np.isnan(t[k]):  # the refit failed here: the test says nothing, walk on
+            if verdict[k] <= 0:  # accepted, or undecided (cannot reject): the interval goes on
+                inner = k
                 continue
-            if abs(t[k]) > q:  # rejected: the end lies between the last kept slope and this
-                a, b = np.log(slopes[inner]), np.log(slopes[k])
-                try:
-                    ends.append(float(np.exp(optimize.brentq(
-                        excess, a, b, args=(fitted[inner],), xtol=1e-9))))
-                except ValueError:  # no sign change on the refined bracket
-                    ends.append(float(slopes[inner]))
+            # The first decided rejection: the end lies between the last slope not rejected
+            # and this one, if the statistic crosses there stably.
+            if inner != centre and verdict[inner] != -1:
+                reason = "the score statistic is not decided before its first rejection"
                 break
-            inner = k
-        else:
-            ends.append(0.0 if steps.step < 0 else math.inf)
-    return ends[0], ends[1]
+            try:
+                root = math.exp(optimize.brentq(excess, math.log(slopes[inner]),
+                                                math.log(slopes[k]), xtol=1e-13, rtol=1e-14))
+            except ValueError:  # no sign change on the refined bracket
+                reason = "the score statistic does not cross the critical value on the bracket"
+                break
+            out = -1.0 if bound == 0.0 else 1.0
+            sides = np.array([root * (1 - out * _END_CHECK), root * (1 + out * _END_CHECK)])
+            v = test(sides)[2]
+            if v[0] == -1 and v[1] == 1:  # accepted inside, rejected outside: a stable end
+                end, reason = root, ""
+            else:
+                reason = "the score statistic does not cross the critical value stably"
+            break
+        ends.append(end)
+        why.append(reason)
+    return _SlopeSearch((ends[0], ends[1]), slopes, t, noise, verdict, q, (why[0], why[1]))
 
 
 _LN10 = math.log(10.0)
 
 
-def _sigmoid_jacobian(x: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Sigmoid values (B, n) and Jacobian (B, n, 4) for parameter rows ``theta`` (B, 4)."""
-    low, high, mid, slope = (theta[:, i:i + 1] for i in range(4))
-    u = np.clip(_LN10 * (mid - x[None, :]) * slope, -700.0, 700.0)
-    phi = 1.0 / (1.0 + np.exp(u))
-    f = low + (high - low) * phi
-    d = -(high - low) * phi * (1.0 - phi) * _LN10
-    jac = np.stack([1.0 - phi, phi, d * slope, d * (mid - x[None, :])], axis=2)
-    return f, jac
+def _sigmoid_basis(x: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``phi``, ``1 - phi`` and ``phi (1 - phi)`` (B, n), each to full relative precision."""
+    from scipy.special import expit
+
+    z = _LN10 * theta[:, 3:4] * (x[None, :] - theta[:, 2:3])
+    phi, comp = expit(z), expit(-z)
+    return phi, comp, phi * comp
 
 
-def _fit_slope_fixed(
-    x: np.ndarray, y: np.ndarray, start: np.ndarray, iterations: int = 200
-) -> np.ndarray:
-    """Least squares of (low, high, mid) with the slope held, one row of ``start`` each.
+def _refit_slope_fixed(x: np.ndarray, y: np.ndarray,
+                       slopes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least squares of (low, high, mid) with the slope held at each of ``slopes``.
 
-    Levenberg-Marquardt on all rows at once; a row whose fit breaks down comes back NaN.
+    Separable: for a midpoint m the plateaus are the least-squares line of y on phi(x; m)
+    (closed form), and m maximizes the explained sum of squares ``S_py^2 / S_pp``. The search
+    evaluates it on candidates half a curve width apart (to 20 widths) around every level (and
+    halfway between levels), then solves its stationarity condition by bisection between the
+    best candidate's neighbours. Everything is on the levels (point counts as weights).
+
+    Returns
+    -------
+    (theta, status)
+        ``theta`` (B, 4) rows (low, high, mid, slope), always finite; ``status`` per row:
+        ``_REFIT_OK``, ``_REFIT_EDGE`` (the best midpoint is the search's outermost: the fit
+        runs away, no interior optimum), ``_REFIT_FLAT`` (no sign change of the derivative
+        around the best candidate: the objective is flat to working precision there) or
+        ``_REFIT_DEGENERATE`` (phi is constant over the levels, or y is).
     """
-    th = np.array(start, float)
-    lam = np.full(th.shape[0], 1e-3)
-    f, jac = _sigmoid_jacobian(x, th)
-    jac = jac[:, :, :3]
-    r = y[None, :] - f
-    sse = (r * r).sum(axis=1)
-    done = np.zeros(th.shape[0], bool)
-    eye = np.eye(3)[None]
-    for _ in range(iterations):
-        jtj = np.einsum("bki,bkj->bij", jac, jac)
-        grad = np.einsum("bki,bk->bi", jac, r)
-        damp = lam[:, None, None] * (np.einsum("bii->bi", jtj)[:, :, None] * eye) + 1e-14 * eye
-        with np.errstate(all="ignore"):
-            try:
-                step = np.linalg.solve(jtj + damp, grad[:, :, None])[:, :, 0]
-            except np.linalg.LinAlgError:
-                step = np.stack([np.linalg.lstsq(a, b, rcond=None)[0]
-                                 for a, b in zip(jtj + damp, grad, strict=True)])
-        step[done] = 0.0
-        trial = th.copy()
-        trial[:, :3] += step
-        f_new, jac_new = _sigmoid_jacobian(x, trial)
-        r_new = y[None, :] - f_new
-        sse_new = (r_new * r_new).sum(axis=1)
-        better = (sse_new <= sse) & np.all(np.isfinite(trial), axis=1)
-        small = better & np.all(np.abs(step) <= 1e-10 * (1.0 + np.abs(th[:, :3])), axis=1)
-        th = np.where(better[:, None], trial, th)
-        jac = np.where(better[:, None, None], jac_new[:, :, :3], jac)
-        r = np.where(better[:, None], r_new, r)
-        sse = np.where(better, sse_new, sse)
-        lam = np.where(better, np.maximum(lam / 3.0, 1e-12), np.minimum(lam * 4.0, 1e12))
-        done |= small
-        if done.all():
-            break
-    th[~done] = np.nan
-    return th
+    s = np.asarray(slopes, float).ravel()
+    levels, inverse, counts = np.unique(x, return_inverse=True, return_counts=True)
+    n_l = counts.astype(float)
+    ybar = np.bincount(inverse, weights=y) / n_l
+    y_mean = float(n_l @ ybar / n_l.sum())
+    yc = ybar - y_mean
+    width = 1.0 / (_LN10 * s)
+    between = (levels[:-1] + levels[1:]) / 2
+    around = levels[None, :, None] + width[:, None, None] * _MID_OFFSETS[None, None, :]
+    cands = np.concatenate([around.reshape(s.size, -1),
+                            np.broadcast_to(between, (s.size, between.size))], axis=1)
+    cands.sort(axis=1)
 
+    def sums(m: np.ndarray, sl: np.ndarray) -> tuple[np.ndarray, ...]:
+        # centred phi without cancellation: through phi or through 1 - phi, whichever is small
+        th = np.zeros(m.shape + (4,))
+        th[..., 2], th[..., 3] = m, sl
+        phi, comp, w = _sigmoid_basis(levels, th.reshape(-1, 4))
+        phi, comp, w = (a.reshape(m.shape + (levels.size,)) for a in (phi, comp, w))
+        total = n_l.sum()
+        p_mean, c_mean = phi @ n_l / total, comp @ n_l / total
+        a = np.where((p_mean <= 0.5)[..., None], phi - p_mean[..., None],
+                     -(comp - c_mean[..., None]))
+        s_py, s_pp = (a * yc) @ n_l, (a * a) @ n_l
+        s_wy, s_aw = (w * yc) @ n_l, (a * w) @ n_l
+        return s_py, s_pp, s_wy, s_aw, p_mean, c_mean
 
-def _score_t(x: np.ndarray, y: np.ndarray, member: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """Participant t statistic of the slope's efficient score at each row of ``theta``."""
-    f, jac = _sigmoid_jacobian(x, theta)
-    scores = np.einsum("bki,bk,kp->bpi", jac, y[None, :] - f, member)  # (B, N, 4)
-    info = np.einsum("bki,bkj->bij", jac, jac)
+    s_py, s_pp, *_ = sums(cands, np.broadcast_to(s[:, None], cands.shape))
     with np.errstate(all="ignore"):
-        try:
-            proj = np.linalg.solve(info[:, :3, :3], info[:, :3, 3:])[:, :, 0]
-        except np.linalg.LinAlgError:
-            proj = np.stack([np.linalg.lstsq(a, b, rcond=None)[0][:, 0]
-                             for a, b in zip(info[:, :3, :3], info[:, :3, 3:], strict=True)])
-        u = scores[:, :, 3] - np.einsum("bi,bpi->bp", proj, scores[:, :, :3])
-        n = member.shape[1]
-        return u.mean(axis=1) / (u.std(axis=1, ddof=1) / math.sqrt(n))
+        explained = np.where(s_pp > 0, s_py * s_py / s_pp, 0.0)
+    best = np.argmax(explained, axis=1)
+    rows = np.arange(s.size)
+    lo = cands[rows, np.maximum(best - 1, 0)]
+    hi = cands[rows, np.minimum(best + 1, cands.shape[1] - 1)]
+
+    def slope_of_explained(m: np.ndarray) -> np.ndarray:
+        # sign of d(S_py^2 / S_pp)/dm (a positive factor ln10 s / S_pp^2 dropped)
+        s_py, s_pp, s_wy, s_aw, _, _ = sums(m, s)
+        return s_py * (s_py * s_aw - s_pp * s_wy)
+
+    d_lo, d_hi = slope_of_explained(lo), slope_of_explained(hi)
+    bracketed = (d_lo > 0) & (d_hi < 0)
+    m = _bracketed_root(slope_of_explained, lo, hi, d_lo, d_hi, bracketed, cands[rows, best])
+    s_py, s_pp, _, _, p_mean, c_mean = sums(m, s)
+    with np.errstate(all="ignore"):
+        c = np.where(s_pp > 0, s_py / s_pp, 0.0)
+    theta = np.stack([y_mean - c * p_mean, y_mean + c * c_mean, m, s], axis=1)
+    status = np.full(s.size, _REFIT_OK)
+    status[~bracketed] = _REFIT_FLAT
+    status[(best == 0) | (best == cands.shape[1] - 1)] = _REFIT_EDGE
+    degenerate = ~(s_pp > 0) | ~np.all(np.isfinite(theta), axis=1) | ~np.any(yc != 0)
+    status[degenerate] = _REFIT_DEGENERATE
+    theta[~np.all(np.isfinite(theta), axis=1), :2] = y_mean  # finite rows always
+    return theta, status
+
+
+def _bracketed_root(fn, a, b, fa, fb, bracketed, fallback, iterations=100):
+    """Roots of ``fn`` (vectorized) in ``[a, b]`` with ``fa > 0 > fb``, by the Illinois method.
+
+    Converges superlinearly and never leaves the bracket; a row stops when its bracket is a
+    few ulps wide or ``fn`` is exactly 0. Rows not ``bracketed`` get ``fallback``.
+    """
+    a, b, fa, fb = (np.where(bracketed, v, 0.0) for v in (a, b, fa, fb))
+    active = bracketed.copy()
+    side = np.zeros(a.shape, int)
+    for _ in range(iterations):
+        with np.errstate(all="ignore"):
+            c = b - fb * (b - a) / (fb - fa)
+        c = np.where(np.isfinite(c) & (c > np.minimum(a, b)) & (c < np.maximum(a, b)), c,
+                     0.5 * (a + b))
+        fc = np.where(active, fn(np.where(active, c, a)), 0.0)
+        flip = active & (fc * fb < 0)  # the root is between b and c: a <- b
+        keep = active & ~flip
+        a, fa = np.where(flip, b, a), np.where(flip, fb, fa)
+        # Illinois: the end kept twice in a row has its value halved
+        fa = np.where(keep & (side == -1), 0.5 * fa, fa)
+        side = np.where(flip, 1, np.where(keep, -1, side))
+        b, fb = np.where(active, c, b), np.where(active, fc, fb)
+        active &= (fc != 0) & (np.abs(b - a) > 4 * _EPS * np.maximum(np.abs(a), np.abs(b)))
+        if not active.any():
+            break
+    return np.where(bracketed, b, fallback)
+
+
+def _project_off(column: np.ndarray, columns: Sequence[np.ndarray]) -> tuple[np.ndarray, ...]:
+    """``column`` (B, n) projected off the span of ``columns`` (twice-iterated modified GS).
+
+    Also returns kappa, the largest ratio of a column's norm to its norm after projection off
+    the ones before it (inf for a dependent column, which is dropped).
+    """
+    kappa = np.ones(column.shape[0])
+    basis: list[np.ndarray] = []
+    for a in columns:
+        size = np.linalg.norm(a, axis=1)
+        e = a.copy()
+        for _ in range(2):
+            for b in basis:
+                e -= (e * b).sum(axis=1, keepdims=True) * b
+        rest = np.linalg.norm(e, axis=1)
+        with np.errstate(all="ignore"):
+            kappa = np.maximum(kappa, np.where(rest > 0, size / rest, np.inf))
+            basis.append(np.where(rest[:, None] > 0, e / np.where(rest > 0, rest, 1.0)[:, None],
+                                  0.0))
+    v = column.copy()
+    for _ in range(2):
+        for b in basis:
+            v -= (v * b).sum(axis=1, keepdims=True) * b
+    return v, kappa
+
+
+def _score_t(x: np.ndarray, y: np.ndarray, member: np.ndarray,
+             theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Participant t statistic of the slope's efficient score at each row of ``theta``.
+
+    The slope's column ``(high - low) ln10 (x - mid) phi (1 - phi)`` is projected off the
+    nuisance columns (``1 - phi``, ``phi``, ``phi (1 - phi)``: they span those of low, high
+    and mid) by twice-iterated modified Gram-Schmidt; a participant's efficient score is the
+    projected column times its residuals, summed over its points.
+
+    Returns
+    -------
+    (t, noise)
+        t per row and a bound on its rounding error: ``C eps |column| (1 + kappa)`` on the
+        projected column (kappa: the nuisance columns' conditioning, from their norms before
+        and after projection), propagated to the mean and standard deviation of the scores.
+        NaN and ``inf`` for a row that is not finite, has ``high == low`` or zero slope (the
+        slope does not enter the curve), or whose scores are all equal.
+    """
+    theta = np.atleast_2d(np.asarray(theta, float))
+    t, noise = np.full(theta.shape[0], np.nan), np.full(theta.shape[0], np.inf)
+    n = member.shape[1]
+    ok = np.all(np.isfinite(theta), axis=1) & (theta[:, 3] != 0) & (theta[:, 1] != theta[:, 0])
+    if not ok.any() or n < 2:
+        return t, noise
+    th = theta[ok]
+    phi, comp, w = _sigmoid_basis(x, th)
+    r = y[None, :] - (th[:, :1] * comp + th[:, 1:2] * phi)
+    column = w * (x[None, :] - th[:, 2:3])
+    # Two bases of the same nuisance span: (1 - phi, phi, phi (1 - phi)), accurate where the
+    # curve saturates (a step), and (1, h, h^2) with h = phi - 1/2 = tanh(z/2) / 2 centred and
+    # scaled, well conditioned where it is nearly straight (a shallow slope). Each row keeps
+    # the projection whose rounding bound is smaller.
+    h = 0.5 * np.tanh(0.5 * _LN10 * th[:, 3:4] * (x[None, :] - th[:, 2:3]))
+    h = (h - h.mean(axis=1, keepdims=True))
+    with np.errstate(all="ignore"):
+        h = h / np.where(np.abs(h).max(axis=1, keepdims=True) > 0,
+                         np.abs(h).max(axis=1, keepdims=True), 1.0)
+    v, kappa = _project_off(column, (comp, phi, w))
+    v_poly, kappa_poly = _project_off(column, (np.ones_like(h), h, h * h))
+    better = kappa_poly < kappa
+    v[better], kappa[better] = v_poly[better], kappa_poly[better]
+    scores = (v * r) @ member  # (B, N)
+    error = (4.0 * x.size * _EPS * np.linalg.norm(column, axis=1) * kappa)[:, None] * (
+        np.abs(r) @ member)
+    with np.errstate(all="ignore"):
+        sd = scores.std(axis=1, ddof=1)
+        value = np.sign(th[:, 1] - th[:, 0]) * scores.mean(axis=1) / (sd / math.sqrt(n))
+        bound = (math.sqrt(n) + np.abs(value) * math.sqrt(n / (n - 1))) * error.max(axis=1) / sd
+    good = np.isfinite(value) & (sd > 0)
+    t[np.flatnonzero(ok)[good]] = value[good]
+    noise[np.flatnonzero(ok)[good]] = np.where(np.isfinite(bound[good]), bound[good], np.inf)
+    return t, noise
 
 
 def jackknife_interval(
@@ -634,7 +916,10 @@ def table2_participant_aware(pooled: Mapping, aware: Mapping[str, ParticipantSta
     -------
     DataFrame
         Columns: experiment, parameter (with unit), estimate (the paper's), the paper's pooled
-        interval, the participant-aware interval, the participant-aware method, participants.
+        interval, the participant-aware interval, which of its ends are unbounded (``"low"``,
+        ``"high"``, ``"low and high"`` or empty: the reported end is then 0 or ``inf``, the
+        edge of the range, because no value beyond is rejected stably), the participant-aware
+        method, participants.
 
     """
     import pandas as pd
@@ -644,6 +929,8 @@ def table2_participant_aware(pooled: Mapping, aware: Mapping[str, ParticipantSta
         fit = aware[name].fit
         for p in st.fit.parameters:
             a = fit[p.name]
+            open_ends = [end for end, ok in zip(("low", "high"), fit.bounded(p.name),
+                                                strict=True) if not ok]
             rows.append({
                 "experiment": EXPERIMENTS[name].title,
                 "parameter": f"{p.name} ({p.unit})",
@@ -652,6 +939,7 @@ def table2_participant_aware(pooled: Mapping, aware: Mapping[str, ParticipantSta
                 "CI high (paper, pooled)": p.ci_high,
                 "CI low (participant-aware)": a.ci_low,
                 "CI high (participant-aware)": a.ci_high,
+                "participant-aware unbounded end": " and ".join(open_ends),
                 "participant-aware method": fit.method,
                 "participants": fit.n_participants,
             })

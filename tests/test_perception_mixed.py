@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from perception_support import model, theory
 from scipy import optimize, stats
 
+import hapfid.perception.mixed as mixed_module
 from hapfid.exceptions import StatisticsError
 from hapfid.perception import (
     analyze,
@@ -253,3 +254,145 @@ def test_participant_aware_table_sits_beside_table2():
     assert methods.str.contains("random intercept \\+ slope").sum() == 2
     assert methods.str.contains("jackknife, t\\(15\\)").sum() == 1
     assert isinstance(table, pd.DataFrame) and (table["participants"] == 16).all()
+    ends = table.set_index("parameter")["participant-aware unbounded end"]
+    assert set(ends) <= {"", "low", "high", "low and high"}
+
+
+# --- the slope's score interval at its numerical edges (issues 26 and 30) ---------------------
+
+#: The release's Fig. 8c theory layer (results/0.1.0/fig08/fig08c_theory.parquet), rounded.
+RELEASE_CUTOFF_DAMPING = np.array([0.08918, 0.236163, 1.177703, 1.472329, 1.582833, 1.586821])
+
+
+def release_like_sigmoid_points():
+    """The release's cut-off experiment: the config's participants on its theory layer."""
+    layer = theory(cutoff_damping=lambda f: RELEASE_CUTOFF_DAMPING)
+    means = participant_means(one_experiment(layer, "cutoff_damping", seed=2015))
+    return (np.log10(means["x"].to_numpy(float)), means["value"].to_numpy(float),
+            means["participant"].to_numpy())
+
+
+def test_release_slope_interval_is_unbounded_above_where_the_score_is_rounding_noise():
+    # The score statistic tends to a limit inside the critical values as the curve steepens
+    # into a step (t -> -1.873 here), and beyond some slope it is rounding noise: the old
+    # search reported that noise's first crossing, 56.22 per decade, as the upper end.
+    x, y, g = release_like_sigmoid_points()
+    est = [p.estimate for p in fit_sigmoid(x, y).parameters]
+    search = mixed_module._slope_score_search(x, y, g, est)
+    low, high = search.interval
+    assert 0 < low < est[3] and high == np.inf
+    assert search.why == ("", "no slope in the search is rejected stably")
+    steep = search.slopes > 3 * est[3]
+    decided = steep & (search.verdict != 0)
+    assert decided.any() and (search.verdict[decided] == -1).all()
+    np.testing.assert_allclose(search.t[decided][-5:], search.t[decided][-1], atol=1e-6)
+    assert abs(score_t_by_scipy(x, y, g, low)) == pytest.approx(search.critical, rel=1e-4)
+    # where the rounding bound is small the noise-free statistic is what scipy's refit finds
+    k = int(np.flatnonzero(decided)[0])
+    assert search.t[k] == pytest.approx(score_t_by_scipy(x, y, g, search.slopes[k]), abs=1e-5)
+    fit = fit_sigmoid_clustered(x, y, g, names=("B_lowf", "B_highf", "f_bar", "B_slope"))
+    assert fit.unbounded == (("B_slope", "high"),) and fit.bounded("B_slope") == (True, False)
+    assert any("upper end unbounded" in n for n in fit.notes)
+
+
+def release_like_points_and_study(seed):
+    return release_like_sigmoid_points() if seed is None else sigmoid_points(seed)
+
+
+@pytest.mark.parametrize("seed", [None, 1, 3, 7])
+def test_slope_interval_is_stable_under_perturbations_of_its_start(seed):
+    # Issue 30: the ends move by at most 1e-6 relative under 1e-7 relative perturbations of
+    # the starting estimate, or the interval is reported unbounded (in every perturbed run).
+    x, y, g = release_like_points_and_study(seed)
+    est = np.array([p.estimate for p in fit_sigmoid(x, y).parameters])
+    base = slope_score_interval(x, y, g, est)
+    rng = np.random.default_rng(0 if seed is None else seed)
+    for _ in range(6):
+        moved = slope_score_interval(x, y, g, est * (1 + 1e-7 * rng.choice([-1.0, 1.0], 4)))
+        for a, b, edge in zip(base, moved, (0.0, np.inf), strict=True):
+            if a == edge:
+                assert b == edge
+            else:
+                assert b == pytest.approx(a, rel=1e-6)
+
+
+def test_score_statistic_gives_nan_not_an_error_on_nan_and_degenerate_rows():
+    x, y, g = sigmoid_points(1)
+    member = np.eye(8)[np.unique(g, return_inverse=True)[1]]
+    est = np.array([p.estimate for p in fit_sigmoid(x, y).parameters])
+    rows = np.array([
+        est,
+        [np.nan, est[1], est[2], est[3]],  # a refit that broke down
+        [est[0], est[1], np.inf, est[3]],
+        [est[0], est[0], est[2], est[3]],  # high == low: the slope does not enter the curve
+        [est[0], est[1], est[2], 0.0],  # zero slope: a constant curve
+        [est[0], est[1], 50.0, est[3]],  # every point saturated: the columns are dependent
+        [est[0], est[1], est[2], 1e6],  # a step: the slope's column underflows
+    ])
+    t, noise = mixed_module._score_t(x, y, member, rows)
+    assert abs(t[0]) < 1e-3 and noise[0] < 1e-8  # the estimate solves the score equation
+    assert np.isnan(t[1:5]).all() and np.isinf(noise[1:5]).all()
+    for k in (5, 6):  # NaN, or a value whose bound says it is noise
+        assert np.isnan(t[k]) or noise[k] > 1.0, (t[k], noise[k])
+    # a batch of nothing but bad rows, and an empty batch
+    t, noise = mixed_module._score_t(x, y, member, rows[1:5])
+    assert np.isnan(t).all()
+    assert mixed_module._score_t(x, y, member, np.zeros((0, 4)))[0].shape == (0,)
+
+
+def test_refit_with_the_slope_held_is_finite_and_flags_what_it_cannot_fit():
+    x, y, g = sigmoid_points(1)
+    est = np.array([p.estimate for p in fit_sigmoid(x, y).parameters])
+    slopes = est[3] * np.geomspace(1e-4, 1e4, 41)
+    theta, status = mixed_module._refit_slope_fixed(x, y, slopes)
+    assert np.isfinite(theta).all() and np.array_equal(theta[:, 3], slopes)
+    regular = status == mixed_module._REFIT_OK
+    assert regular[20]  # at the estimate: the pooled fit again
+    np.testing.assert_allclose(theta[20], est, rtol=1e-6)
+    # Where regular, no (low, high, mid) near it fits better (scipy's refit from there). Very
+    # shallow slopes send the plateaus off to +-1e11 (the best curve is the exponential limit
+    # of a far midpoint), where the sum of squares cannot be compared to 1e-9; there the
+    # score's rounding bound must say that its statistic is noise.
+    sane = regular & (np.abs(theta[:, :2]) < 1e3).all(axis=1)
+    assert sane[16:30].all()
+    member = np.eye(8)[g]
+    _, noise = mixed_module._score_t(x, y, member, theta[regular & ~sane])
+    assert (noise > 1e-3).all()
+    for k in np.flatnonzero(sane)[::3]:
+        s = slopes[k]
+        popt, _ = optimize.curve_fit(lambda v, a, b, c, s=s: sigmoid(v, a, b, c, s), x, y,
+                                     p0=theta[k, :3], xtol=1e-14, ftol=1e-14, maxfev=20000)
+        ours = ((y - sigmoid(x, *theta[k])) ** 2).sum()
+        assert ours <= ((y - sigmoid(x, *popt, s)) ** 2).sum() * (1 + 1e-9)
+    # flat data: no curve is better than another, nothing breaks
+    theta, status = mixed_module._refit_slope_fixed(x, np.full_like(y, 0.7), slopes[:5])
+    assert np.isfinite(theta).all() and (status == mixed_module._REFIT_DEGENERATE).all()
+
+
+def test_slope_interval_of_degenerate_input_is_nan_or_unbounded_never_an_error():
+    x, y, g = sigmoid_points(1)
+    est = [p.estimate for p in fit_sigmoid(x, y).parameters]
+    for bad in ([np.nan, *est[1:]], [*est[:3], 0.0], [*est[:3], -1.0]):
+        assert np.isnan(slope_score_interval(x, y, g, bad)).all()
+    y_nan = y.copy()
+    y_nan[3] = np.nan
+    assert np.isnan(slope_score_interval(x, y_nan, g, est)).all()
+    # flat data: the slope is not identified, nothing is rejected
+    assert slope_score_interval(x, np.full_like(y, 0.7), g, est) == (0.0, np.inf)
+    # three levels for four parameters: the curve fits them exactly, the score is zero
+    keep = np.isin(x, np.unique(x)[:3])
+    low, high = slope_score_interval(x[keep], y[keep], g[keep], est)
+    assert (low, high) == (0.0, np.inf)
+
+
+def test_participant_aware_frame_marks_unbounded_ends_and_round_trips():
+    x, y, g = release_like_sigmoid_points()
+    fit = fit_sigmoid_clustered(x, y, g, names=("B_lowf", "B_highf", "f_bar", "B_slope"))
+    stats_ = mixed_module.ParticipantStatistics("cutoff_damping", fit)
+    frame = stats_.to_frame()
+    row = frame.set_index("parameter").loc["B_slope"]
+    assert row["ci_high"] == np.inf and not row["ci_high_bounded"] and row["ci_low_bounded"]
+    assert frame.loc[frame["parameter"] != "B_slope", ["ci_low_bounded",
+                                                       "ci_high_bounded"]].all().all()
+    assert set(frame.attrs["units"]) == set(frame.columns)
+    assert mixed_module.ParticipantStatistics.from_frame(frame) == [stats_]

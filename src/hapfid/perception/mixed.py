@@ -777,8 +777,11 @@ def _score_t(x: np.ndarray, y: np.ndarray, member: np.ndarray,
     better = kappa_poly < kappa
     v[better], kappa[better] = v_poly[better], kappa_poly[better]
     scores = (v * r) @ member  # (B, N)
+    # rounding of the projected column, and of the residuals (the plateaus may be far larger
+    # than y where a refit runs away: low comp + high phi then cancels)
+    size_r = 4.0 * _EPS * (np.abs(y)[None, :] + np.abs(th[:, :1] * comp) + np.abs(th[:, 1:2] * phi))
     error = (4.0 * x.size * _EPS * np.linalg.norm(column, axis=1) * kappa)[:, None] * (
-        np.abs(r) @ member)
+        (np.abs(r) + size_r) @ member) + (np.abs(v) * size_r) @ member
     with np.errstate(all="ignore"):
         sd = scores.std(axis=1, ddof=1)
         value = np.sign(th[:, 1] - th[:, 0]) * scores.mean(axis=1) / (sd / math.sqrt(n))

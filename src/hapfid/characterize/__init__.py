@@ -7,7 +7,9 @@
   second-order cone program solved with cvxpy, and :func:`characterize_scene` for a scene's
   theoretical impedance;
 * :mod:`~hapfid.characterize.fast` -- the same fit by a certified Newton solver, vectorized over
-  scenes (:func:`solve_batch`, :func:`fit_mbk_batch`; the default of :func:`fit_mbk`).
+  scenes (:func:`solve_batch`, :func:`fit_mbk_batch`; the default of :func:`fit_mbk`);
+* :mod:`~hapfid.characterize.ranges` -- how well the data determine a fit: each parameter's
+  range within the fit's tolerance (:func:`parameter_ranges`, ``fit_mbk(..., ranges=True)``).
 """
 
 from .._lazy import attach
@@ -34,5 +36,6 @@ _EXPORTS = {
     "BatchFit": ".fast",
     "fit_mbk_batch": ".fast",
     "solve_batch": ".fast",
+    "parameter_ranges": ".ranges",
 }
 __getattr__, __dir__, __all__ = attach(__name__, _EXPORTS)

@@ -20,6 +20,7 @@ of order one although M in kg and K in N/m differ by up to 1e7.
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from collections.abc import Mapping, Sequence
@@ -119,6 +120,16 @@ class MBKFit:
         Which candidate was best: ``"solver"`` (the cone program's solution),
         ``"least_squares"`` (the weighted least-squares fit) or ``"irls"`` (reweighted
         least squares from the better of the two).
+    ranges : tuple of (float, float)
+        How well the data determine each parameter: for M, B and K (kg, N s/m, N/m) the
+        interval of its values whose best model (the others refitted) has an ADE within
+        ``range_tol`` of ``ade``, the larger of the certificate's slack and the ADE's
+        quadrature error (:func:`hapfid.characterize.ranges.parameter_ranges`;
+        ``(0, 0)`` for a term the model lacks). Empty unless asked for (``fit_mbk(...,
+        ranges=True)``). A wide range beside a point means the ADE is flat in that parameter:
+        the point is one of many equally good answers.
+    range_tol : float
+        The ADE tolerance of ``ranges`` (NaN when they were not computed).
 
     """
 
@@ -138,6 +149,8 @@ class MBKFit:
     attempts: tuple[tuple[str, str], ...] = field(default=())
     ade_lower_bound: float = float("nan")
     polish: str = "solver"
+    ranges: tuple[tuple[float, float], ...] = field(default=())
+    range_tol: float = float("nan")
 
     @property
     def params(self) -> tuple[float, float, float]:
@@ -163,7 +176,8 @@ class MBKFit:
             "solve_time_s": self.solve_time_s, "weight": self.weight,
             "band_rad_s": list(self.band), "rule": self.rule, "n_points": self.n_points,
             "terms": self.terms, "tol": self.tol, "ade_lower_bound": self.ade_lower_bound,
-            "polish": self.polish,
+            "polish": self.polish, "ranges": [list(r) for r in self.ranges],
+            "range_tol": self.range_tol,
         }
 
     #: Unit of each column of :meth:`to_frame` (``""``: dimensionless; None: text).
@@ -172,6 +186,9 @@ class MBKFit:
         "ade_lower_bound": "", "band_min_rad_s": "rad/s", "band_max_rad_s": "rad/s",
         "n_points": "", "weight": None, "rule": None, "terms": None, "solver": None,
         "status": None, "tol": "", "polish": None, "solve_time_s": "s", "attempts": None,
+        "M_min_kg": "kg", "M_max_kg": "kg", "B_min_Ns_per_m": "N s/m",
+        "B_max_Ns_per_m": "N s/m", "K_min_N_per_m": "N/m", "K_max_N_per_m": "N/m",
+        "range_tol": "",
     }
 
     def to_frame(self) -> Any:
@@ -181,8 +198,10 @@ class MBKFit:
         -------
         pandas.DataFrame
             The model (``M_kg``, ``B_Ns_per_m``, ``K_N_per_m``), its ADE and certified lower
-            bound, the band (``band_min_rad_s``, ``band_max_rad_s``) and the settings; units
-            in the names and in ``frame.attrs["units"]``. ``attempts`` is JSON text.
+            bound, the band (``band_min_rad_s``, ``band_max_rad_s``), the settings and the
+            parameters' ranges within ``range_tol`` (``M_min_kg`` ... ``K_max_N_per_m``, NaN
+            when not computed); units in the names and in ``frame.attrs["units"]``.
+            ``attempts`` is JSON text.
             :meth:`from_frame` of it (or of its parquet file) gives the fit back exactly.
 
         """
@@ -199,6 +218,11 @@ class MBKFit:
             "solve_time_s": [float(self.solve_time_s)],
             "attempts": [dumps([list(a) for a in self.attempts])],
         }
+        ranges = self.ranges or ((math.nan, math.nan),) * 3
+        for (lo, hi), name in zip(ranges, ("M_{}_kg", "B_{}_Ns_per_m", "K_{}_N_per_m"),
+                                  strict=True):
+            row[name.format("min")], row[name.format("max")] = [float(lo)], [float(hi)]
+        row["range_tol"] = [float(self.range_tol)]
         return frame(row, self.FRAME_UNITS)
 
     @classmethod
@@ -224,7 +248,8 @@ class MBKFit:
                 band=(float(r.band_min_rad_s), float(r.band_max_rad_s)), rule=str(r.rule),
                 n_points=int(r.n_points), terms=str(r.terms), tol=float(r.tol),
                 attempts=tuple(tuple(a) for a in json.loads(r.attempts)),
-                ade_lower_bound=float(r.ade_lower_bound), polish=str(r.polish))
+                ade_lower_bound=float(r.ade_lower_bound), polish=str(r.polish),
+                **_ranges_of(r))
             for r in frame.itertuples(index=False)
         ]
 
@@ -233,6 +258,11 @@ class MBKFit:
 
         lo, hi = self.band
         gap = self.ade - self.ade_lower_bound
+        determined = [] if not self.ranges else [(
+            f"within ADE + {quantity(self.range_tol, '', 2)}",
+            ", ".join(f"{t} {quantity(a)}-{quantity(b, u)}" for t, u, (a, b)
+                      in zip("MBK", ("kg", "N s/m", "N/m"), self.ranges, strict=True)
+                      if t in self.terms))]
         return [
             ("model", f"M = {quantity(self.M_kg, 'kg')}, B = {quantity(self.B_Ns_per_m, 'N s/m')}"
                       f", K = {quantity(self.K_N_per_m, 'N/m')} ({self.terms})"),
@@ -240,6 +270,7 @@ class MBKFit:
             ("band", f"{quantity(lo)}-{quantity(hi, 'rad/s')}, {self.n_points} points, "
                      f"{self.weight} weight, {self.rule}"),
             ("solver", f"{self.solver} ({self.status}, {self.polish})"),
+            *determined,
         ]
 
     def __repr__(self) -> str:
@@ -249,6 +280,16 @@ class MBKFit:
         from .._frames import summary_html
 
         return summary_html("MBKFit (optimal mass-damper-spring)", self._summary())
+
+
+def _ranges_of(row: Any) -> dict[str, Any]:
+    # the ranges of a to_frame row (absent from frames written before they existed)
+    names = ("M_{}_kg", "B_{}_Ns_per_m", "K_{}_N_per_m")
+    values = [tuple(float(getattr(row, n.format(e), math.nan)) for e in ("min", "max"))
+              for n in names]
+    if all(math.isnan(v) for pair in values for v in pair):
+        return {}
+    return {"ranges": tuple(values), "range_tol": float(getattr(row, "range_tol", math.nan))}
 
 
 class MBKProblem:
@@ -569,6 +610,7 @@ def fit_mbk(
     tol: float = DEFAULT_TOL,
     problem: MBKProblem | None = None,
     method: Literal["auto", "newton", "cvxpy"] = "auto",
+    ranges: bool = False,
 ) -> MBKFit:
     """The optimal mass-damper-spring model of a system impedance (paper eq. 9-11).
 
@@ -603,6 +645,9 @@ def fit_mbk(
         :class:`SolverFallbackWarning` when its duality gap does not certify the fit.
         ``"cvxpy"``: the cone program (the reference). ``"auto"`` (default): Newton, unless
         ``problem``, ``solvers`` or ``tol`` is given (those configure cvxpy).
+    ranges : bool
+        Also compute each parameter's range within the fit's tolerance (``MBKFit.ranges``,
+        :func:`hapfid.characterize.ranges.parameter_ranges`; a few dozen refits).
 
     Returns
     -------
@@ -636,6 +681,10 @@ def fit_mbk(
         prob = problem if problem is not None else MBKProblem(w.size)
         fit = prob.solve(Z, w, weight, band, rule, terms=terms, solvers=solvers, tol=tol)
     _warn_if_misleading(fit, np.asarray(Z), w, weight, rule)
+    if ranges:
+        from .ranges import with_ranges
+
+        fit = with_ranges(fit, Z, w, weight, rule, method=method)
     return fit
 
 
@@ -723,6 +772,7 @@ def characterize_scene(
     rule: Rule = "trapezoid",
     tol: float = DEFAULT_TOL,
     method: Literal["auto", "newton", "cvxpy"] = "auto",
+    ranges: bool = False,
 ) -> MBKFit:
     """Optimal MBK model of a scene's theoretical closed-loop impedance over ``band``.
 
@@ -744,9 +794,11 @@ def characterize_scene(
         Grid spacing, integration rule and solver tolerance.
     method : {"auto", "newton", "cvxpy"}
         The solver (see :func:`fit_mbk`).
+    ranges : bool
+        Also compute each parameter's range within the fit's tolerance (see :func:`fit_mbk`).
 
     """
     omega = characterization_grid(band, n_points, spacing)
     kwargs = {"human_force": human_force} if model == "hybrid" else {}
     Z = closed_loop_impedance(scene, omega, model, **kwargs)
-    return fit_mbk(Z, omega, weight, band, rule, tol=tol, method=method)
+    return fit_mbk(Z, omega, weight, band, rule, tol=tol, method=method, ranges=ranges)

@@ -26,6 +26,7 @@ from ..plots.bode import Curve, Mark, bode_effective_figure
 from ..plots.labels import column_header, format_number, format_quantity, lay_out
 from ..scene import Scene
 from ..theory import closed_loop_impedance, effective_impedances, impedance_function
+from .table1 import range_columns
 
 __all__ = ["MODELS", "fig06_figure", "fig06_models"]
 
@@ -63,8 +64,10 @@ def fig06_models(
     Returns
     -------
     (dict, DataFrame)
-        The fits by terms, and one row per model (``model`` its terms): its M, B, K and its
-        ADE on each band.
+        The fits by terms, and one row per model (``model`` its terms): its M, B, K, its
+        ADE on each band and, for the fitted models (``MBK`` and the refits), each
+        parameter's range within the fit's tolerance (``M_min_g`` ... ``K_max_N_per_m``,
+        ``range_ade_tol``; NaN for the models with a term removed, which are not fits).
     """
     edges = sorted({float(v) for band in bands.values() for v in band})
     full = (edges[0], edges[-1])
@@ -74,12 +77,13 @@ def fig06_models(
     Z = _impedance(scene, omega, settings)
     rule, tol = settings.get("rule", "trapezoid"), settings.get("tol", DEFAULT_TOL)
     method = settings.get("method", "auto")  # decision 0073
-    optimal = fit_mbk(Z, omega, weight, full, rule, tol=tol, method=method)
+    optimal = fit_mbk(Z, omega, weight, full, rule, tol=tol, method=method, ranges=True)
     fits, rows = {}, []
     for name, (label, terms, refit) in MODELS.items():
         fit = (
-            fit_mbk(Z, omega, weight, full, rule, terms=terms, tol=tol, method=method) if refit
-            else _keep_terms(optimal, terms)
+            fit_mbk(Z, omega, weight, full, rule, terms=terms, tol=tol, method=method,
+                    ranges=True) if refit
+            else optimal if terms == "MBK" else _keep_terms(optimal, terms)
         )
         fits[name] = fit
         row = {"model": name, "description": label, "M_g": 1e3 * fit.M_kg,
@@ -88,14 +92,15 @@ def fig06_models(
             row[f"ADE {band_name} {band[0]:g}-{band[1]:g} rad/s"] = ade(
                 fit.impedance(omega), Z, omega, weight, tuple(band), rule
             )
-        rows.append(row)
+        rows.append({**row, **range_columns(fit)})
     return fits, pd.DataFrame(rows)
 
 
 def _keep_terms(fit: MBKFit, terms: str) -> MBKFit:
     # The optimal model with the other terms set to zero; its ADE is re-evaluated by the caller.
     M, B, K = (v if t in terms else 0.0 for v, t in zip(fit.params, "MBK", strict=True))
-    return replace(fit, M_kg=M, B_Ns_per_m=B, K_N_per_m=K, terms=terms, ade=float("nan"))
+    return replace(fit, M_kg=M, B_Ns_per_m=B, K_N_per_m=K, terms=terms, ade=float("nan"),
+                   ranges=(), range_tol=float("nan"))
 
 
 def fig06_figure(

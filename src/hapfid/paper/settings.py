@@ -12,7 +12,8 @@ __all__ = ["characterize_with"]
 
 
 def characterize_with(
-    scene: Scene, band: tuple[float, float], weight: Weight, settings: Mapping[str, Any]
+    scene: Scene, band: tuple[float, float], weight: Weight, settings: Mapping[str, Any],
+    *, ranges: bool = False,
 ) -> MBKFit:
     """Characterize a scene with the workflow's ``characterize`` settings mapping.
 
@@ -28,11 +29,14 @@ def characterize_with(
         ``n_points`` and optional ``spacing``, ``rule``, ``model``, ``tol`` (config section
         ``characterize``) and ``method`` (default ``"auto"``: the certified Newton fit, cvxpy
         where its certificate fails; decision 0073).
+    ranges : bool
+        Also each parameter's range within the fit's tolerance (``MBKFit.ranges``).
     """
     return characterize_scene(
         scene, band, settings["n_points"], weight, model=settings.get("model", "continuous"),
         spacing=settings.get("spacing", "log"), rule=settings.get("rule", "trapezoid"),
         tol=settings.get("tol", DEFAULT_TOL), method=settings.get("method", "auto"),
+        ranges=ranges,
     )
 
 

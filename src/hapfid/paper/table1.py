@@ -35,6 +35,7 @@ __all__ = [
     "TABLE1_ROWS",
     "family_search",
     "match_linear_row",
+    "range_columns",
     "sensitivity",
     "table1",
     "weight_readings",
@@ -66,8 +67,38 @@ READINGS: dict[str, Weight] = {
 _FREE_FIELDS = ("device.mass_kg", "environment.damping_Ns_per_m", "environment.stiffness_N_per_m")
 
 
-def _fit(scene: Scene, settings: Mapping[str, Any], weight: Weight) -> MBKFit:
-    return characterize_with(scene, tuple(settings["band_rad_s"]), weight, settings)
+def _fit(scene: Scene, settings: Mapping[str, Any], weight: Weight, *,
+         ranges: bool = False) -> MBKFit:
+    return characterize_with(scene, tuple(settings["band_rad_s"]), weight, settings,
+                             ranges=ranges)
+
+
+def range_columns(fit: MBKFit, mass_unit: str = "g") -> dict[str, float]:
+    """The fit's parameter ranges within its tolerance as table columns (decision 0160).
+
+    ``M_min_g`` ... ``K_max_N_per_m`` and ``range_ade_tol``: for each parameter the interval of
+    values whose best model (the others refitted) has an ADE within ``range_ade_tol`` of the
+    fit's; NaN where the fit has none (:func:`hapfid.characterize.ranges.parameter_ranges`).
+
+    Parameters
+    ----------
+    fit : MBKFit
+        A fit with ``ranges`` (``fit_mbk(..., ranges=True)``), or without (NaN columns).
+    mass_unit : {"g"}
+        Unit of the mass columns.
+
+    Returns
+    -------
+    dict
+    """
+    nan = float("nan")
+    ranges = fit.ranges or ((nan, nan),) * 3
+    out: dict[str, float] = {}
+    for (lo, hi), name, factor in zip(ranges, (f"M_{{}}_{mass_unit}", "B_{}_Ns_per_m",
+                                               "K_{}_N_per_m"), (1e3, 1.0, 1.0), strict=True):
+        out[name.format("min")], out[name.format("max")] = factor * lo, factor * hi
+    out["range_ade_tol"] = fit.range_tol
+    return out
 
 
 def table1(scene: Scene, settings: Mapping[str, Any]) -> pd.DataFrame:
@@ -89,12 +120,13 @@ def table1(scene: Scene, settings: Mapping[str, Any]) -> pd.DataFrame:
     -------
     DataFrame
         One row per weight: the fit, its ADE and solver, the paper's values and the relative
-        differences.
+        differences, and each parameter's range within the fit's tolerance (``M_min_g`` ...
+        ``K_max_N_per_m``, ``range_ade_tol``; :func:`range_columns`).
     """
     rows = []
     for weight, paper_row in TABLE1_ROWS:
         paper = PAPER_TABLE1[paper_row]
-        fit = _fit(scene, settings, weight)
+        fit = _fit(scene, settings, weight, ranges=True)
         rows.append({
             "weight": weight, "M_g": 1e3 * fit.M_kg, "B_Ns_per_m": fit.B_Ns_per_m,
             "K_N_per_m": fit.K_N_per_m, "ade": fit.ade,
@@ -102,7 +134,7 @@ def table1(scene: Scene, settings: Mapping[str, Any]) -> pd.DataFrame:
             "paper_K_N_per_m": paper[2],
             **dict(zip(("rel_diff_M", "rel_diff_B", "rel_diff_K"), _rel(fit.params, paper),
                        strict=True)),
-            "solver": fit.solver, "status": fit.status,
+            "solver": fit.solver, "status": fit.status, **range_columns(fit),
         })
     return pd.DataFrame(rows)
 

@@ -103,7 +103,18 @@ class ParticipantFit:
     unbounded: tuple[tuple[str, str], ...] = ()
 
     def bounded(self, name: str) -> tuple[bool, bool]:
-        """Whether the data bound the interval of ``name`` from below and from above."""
+        """Whether the data bound the interval of ``name`` from below and from above.
+
+        Parameters
+        ----------
+        name : str
+            A parameter of the fit.
+
+        Returns
+        -------
+        tuple of bool
+            (low end bounded, high end bounded).
+        """
         self[name]
         return (name, "low") not in self.unbounded, (name, "high") not in self.unbounded
 

@@ -331,3 +331,22 @@ def test_perception_statistics_roundtrip(tmp_path):
     frame = pd.concat([s.to_frame() for s in stats.values()], ignore_index=True)
     back = ExperimentStatistics.from_frame(roundtrip(frame, tmp_path))
     assert back == list(stats.values())
+
+
+def test_participant_aware_statistics_roundtrip(tmp_path):
+    from hapfid.perception import PerceptualModel, assemble_trials, synthesize_trials
+    from hapfid.perception.mixed import ParticipantStatistics, analyze_participants
+    from hapfid.perception.planning import DEFAULT_LEVELS, DEFAULT_MODELS, design_theory
+
+    theory = pd.concat([design_theory(name, DEFAULT_LEVELS[name], values) for name, values in
+                        (("delay_damping", [1.5, 1.4, 1.3, 1.2, 1.1, 1.0]),
+                         ("cutoff_damping", [0.2, 0.3, 1.3, 1.5, 1.6, 1.6]))],
+                       ignore_index=True)
+    model = PerceptualModel(participants=6, trials_per_level=2, seed=5, start_bias_steps=0.5,
+                            experiments={n: DEFAULT_MODELS[n] for n in
+                                         ("delay_damping", "cutoff_damping")})
+    stats = analyze_participants(assemble_trials(synthesize_trials(theory, model), theory),
+                                 mixedlm=False)
+    frame = pd.concat([s.to_frame() for s in stats.values()], ignore_index=True)
+    back = ParticipantStatistics.from_frame(roundtrip(frame, tmp_path))
+    assert back == list(stats.values())

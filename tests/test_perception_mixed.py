@@ -299,21 +299,32 @@ def release_like_points_and_study(seed):
     return release_like_sigmoid_points() if seed is None else sigmoid_points(seed)
 
 
-@pytest.mark.parametrize("seed", [None, 1, 3, 7])
-def test_slope_interval_is_stable_under_perturbations_of_its_start(seed):
-    # Issue 30: the ends move by at most 1e-6 relative under 1e-7 relative perturbations of
-    # the starting estimate, or the interval is reported unbounded (in every perturbed run).
-    x, y, g = release_like_points_and_study(seed)
+def assert_stable_under_perturbed_starts(x, y, g, seed, draws=6):
     est = np.array([p.estimate for p in fit_sigmoid(x, y).parameters])
     base = slope_score_interval(x, y, g, est)
-    rng = np.random.default_rng(0 if seed is None else seed)
-    for _ in range(6):
+    rng = np.random.default_rng(seed)
+    for _ in range(draws):
         moved = slope_score_interval(x, y, g, est * (1 + 1e-7 * rng.choice([-1.0, 1.0], 4)))
         for a, b, edge in zip(base, moved, (0.0, np.inf), strict=True):
             if a == edge:
                 assert b == edge
             else:
                 assert b == pytest.approx(a, rel=1e-6)
+
+
+@pytest.mark.parametrize("seed", [None, 1, 3, 7])
+def test_slope_interval_is_stable_under_perturbations_of_its_start(seed):
+    # Issue 30: the ends move by at most 1e-6 relative under 1e-7 relative perturbations of
+    # the starting estimate, or the interval is reported unbounded (in every perturbed run).
+    x, y, g = release_like_points_and_study(seed)
+    assert_stable_under_perturbed_starts(x, y, g, 0 if seed is None else seed)
+
+
+@settings(max_examples=4, deadline=None)
+@given(seed=st.integers(0, 2**31), n=st.integers(4, 12), bias=st.floats(0.0, 0.3))
+def test_slope_interval_of_any_study_is_stable_under_perturbations_of_its_start(seed, n, bias):
+    x, y, g = sigmoid_points(seed, n=n, bias=bias)
+    assert_stable_under_perturbed_starts(x, y, g, seed, draws=3)
 
 
 def test_score_statistic_gives_nan_not_an_error_on_nan_and_degenerate_rows():

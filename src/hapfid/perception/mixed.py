@@ -24,7 +24,8 @@ regressions with intervals that treat participants, not points, as the independe
   deterministic, costs N refits, and covers better than the percentile bootstrap with few
   participants (``benchmarks/perception_calibration.py``, decision record 0101). Its Wald
   interval of the slope under-covered with 8 participants (decision record 0125); the score
-  interval's upper end is ``inf`` where the data do not bound the slope from above.
+  interval's end is 0 or ``inf`` (unbounded) where the score statistic does not cross the
+  critical value stably.
 
 The ``method`` of every fit states which of these produced its intervals.
 """

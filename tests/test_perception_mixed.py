@@ -237,6 +237,7 @@ def test_sigmoid_plateau_coverage_is_restored_under_a_participant_bias():
 # --- the participant-aware table -------------------------------------------------------------
 
 
+@pytest.mark.dispatch
 def test_participant_aware_table_sits_beside_table2():
     trials = collect_trials([], theory(), model())
     pooled = analyze(trials)
@@ -272,6 +273,7 @@ def release_like_sigmoid_points():
             means["participant"].to_numpy())
 
 
+@pytest.mark.dispatch
 def test_release_slope_interval_is_unbounded_above_where_the_score_is_rounding_noise():
     # The score statistic tends to a limit inside the critical values as the curve steepens
     # into a step (t -> -1.873 here), and beyond some slope it is rounding noise: the old
@@ -312,6 +314,7 @@ def assert_stable_under_perturbed_starts(x, y, g, seed, draws=6):
                 assert b == pytest.approx(a, rel=1e-6)
 
 
+@pytest.mark.dispatch
 @pytest.mark.parametrize("seed", [None, 1, 3, 7])
 def test_slope_interval_is_stable_under_perturbations_of_its_start(seed):
     # Issue 30: the ends move by at most 1e-6 relative under 1e-7 relative perturbations of
@@ -327,6 +330,7 @@ def test_slope_interval_of_any_study_is_stable_under_perturbations_of_its_start(
     assert_stable_under_perturbed_starts(x, y, g, seed, draws=3)
 
 
+@pytest.mark.dispatch
 def test_score_statistic_gives_nan_not_an_error_on_nan_and_degenerate_rows():
     x, y, g = sigmoid_points(1)
     member = np.eye(8)[np.unique(g, return_inverse=True)[1]]
@@ -351,6 +355,7 @@ def test_score_statistic_gives_nan_not_an_error_on_nan_and_degenerate_rows():
     assert mixed_module._score_t(x, y, member, np.zeros((0, 4)))[0].shape == (0,)
 
 
+@pytest.mark.dispatch
 def test_refit_with_the_slope_held_is_finite_and_flags_what_it_cannot_fit():
     x, y, g = sigmoid_points(1)
     est = np.array([p.estimate for p in fit_sigmoid(x, y).parameters])
@@ -380,6 +385,7 @@ def test_refit_with_the_slope_held_is_finite_and_flags_what_it_cannot_fit():
     assert np.isfinite(theta).all() and (status == mixed_module._REFIT_DEGENERATE).all()
 
 
+@pytest.mark.dispatch
 def test_slope_interval_of_degenerate_input_is_nan_or_unbounded_never_an_error():
     x, y, g = sigmoid_points(1)
     est = [p.estimate for p in fit_sigmoid(x, y).parameters]

@@ -5,27 +5,24 @@ import sys
 
 from hapfid.exceptions import ReleaseError
 from hapfid.release import BUILD_DIR, seal_release
+from hapfid.rulescript import RuleScript, run
 
 
-def main(smk) -> None:  # noqa: ANN001 -- Snakemake's injected object
+def main(rule: RuleScript) -> None:
     try:
-        result = seal_release(BUILD_DIR, smk.params.release_dir, list(smk.input))
+        result = seal_release(BUILD_DIR, rule.params.release_dir, list(rule.input))
     except ReleaseError as exc:
+        # on the run's console, where it ends, as well as in the log: nothing to dig for
         message = f"hapfid release: {exc}"
-        exit_code = 1
-    else:
-        state = "sealed" if result.written else "already sealed with these files"
-        message, exit_code = f"release {state}: {result.manifest}", 0
-    # on the console, where the run ends, and in the log
-    print(message, file=sys.stderr)
-    with open(smk.log[0], "w") as log:
-        print(message, file=log)
-    if exit_code:
-        raise SystemExit(exit_code)
-    with open(smk.output.receipt, "w") as handle:
-        json.dump({"release": smk.params.release_dir, "manifest": str(result.manifest),
+        print(message, file=sys.stderr)
+        print(message, file=sys.__stderr__)
+        raise SystemExit(1) from None
+    state = "sealed" if result.written else "already sealed with these files"
+    print(f"release {state}: {result.manifest}", file=sys.__stderr__)
+    with open(rule.output.receipt, "w") as handle:
+        json.dump({"release": rule.params.release_dir, "manifest": str(result.manifest),
                    "written": result.written}, handle)
 
 
 if __name__ == "__main__":
-    main(snakemake)  # noqa: F821
+    run(main, snakemake)  # noqa: F821

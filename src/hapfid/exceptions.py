@@ -9,7 +9,8 @@ analysis that cannot be done on good data:
   :class:`LayerError` (a figure-layer table);
 * analysis errors -- :class:`EstimationError`, :class:`IdentificationError`,
   :class:`CharacterizationError`, :class:`StatisticsError` (the data are readable but the
-  analysis cannot be done, or did not converge);
+  analysis cannot be done, or did not converge), :class:`BudgetError` (the work would exceed
+  its time or memory budget);
 * device errors -- :class:`LinkError` and its :class:`DeviceSilentError`,
   :class:`DeviceGoneError`;
 * tool errors -- :class:`CompiledPathError` (the compiled simulation path cannot run),
@@ -22,6 +23,7 @@ bad values, ``RuntimeError``/``TimeoutError``/``ConnectionError`` for a device).
 from __future__ import annotations
 
 __all__ = [
+    "BudgetError",
     "CaptureError",
     "CharacterizationError",
     "CompiledPathError",
@@ -95,6 +97,10 @@ class CharacterizationError(HapfidError, ValueError):
 
 class StatisticsError(HapfidError, ValueError):
     """A perception statistic cannot be computed from the given trials."""
+
+
+class BudgetError(HapfidError, ValueError):
+    """The estimated time or memory of a command exceeds its budget (:mod:`hapfid.budget`)."""
 
 
 # --- device errors --------------------------------------------------------------------------

@@ -9,6 +9,7 @@ import sys
 from collections.abc import Sequence
 
 from ._registry import SUBCOMMANDS, Configure, Runner, subcommand
+from ._types import OneLineParser
 
 __all__ = ["SUBCOMMANDS", "Configure", "Runner", "build_parser", "main", "subcommand"]
 
@@ -59,7 +60,7 @@ def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
     _load_commands()
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="hapfid", description=_DESCRIPTION, epilog=_EPILOG, formatter_class=_formatter,
     )
     parser.add_argument("--version", action="version", version=f"hapfid {__version__}")
@@ -85,7 +86,34 @@ def main(argv: Sequence[str] | None = None) -> int:
         The exit status.
     """
     args = build_parser().parse_args(argv)
-    return int(args._runner(args) or 0)
+    return _run(args)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run a command; a refusal that reaches here is still one line, never a traceback.
+
+    The commands check their arguments at the door (:mod:`hapfid.cli._types`) and their
+    budgets before the work; this is the net under them: any hapfid error (exit 2), a file
+    that cannot be written (exit 1) or memory that ran out after all (exit 1).
+    """
+    from ..exceptions import HapfidError
+    from ..validation import bounded
+
+    command = " ".join(filter(None, ("hapfid", args.command, getattr(args, "action", None))))
+    try:
+        return int(args._runner(args) or 0)
+    except HapfidError as exc:
+        print(bounded(f"{command}: {' '.join(str(exc).split())}"), file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = exc.filename or "a file"
+        print(bounded(f"{command}: cannot use {where}: {exc.strerror or exc} (check the path "
+                      "and its permissions)"), file=sys.stderr)
+        return 1
+    except MemoryError:
+        print(f"{command}: ran out of memory; lower --memory-budget to be refused up front, "
+              "or make the work smaller", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

@@ -9,25 +9,26 @@ import argparse
 import sys
 
 from ._registry import Runner, subcommand
+from ._types import add_budget, band, budget, integer, number, output_file, tolerance
 
 __all__: list[str] = []
 
 
 def _common(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scene", help="a scene file (YAML): its device and effects are used")
-    parser.add_argument("--band", default=None, metavar="W1:W2",
+    parser.add_argument("--band", default=None, metavar="W1:W2", type=band,
                         help="characterization band in rad/s (default: the scene's band, "
                              "else 0.1:1000)")
-    parser.add_argument("--points", type=int, default=400,
+    parser.add_argument("--points", type=integer(at_least=2), default=400,
                         help="log-spaced characterization grid points (default 400)")
+    add_budget(parser)
     parser.add_argument("--weight", choices=["linear", "log", "per_decade"], default="linear",
                         help="ADE weight (default linear)")
 
 
 def _band(args: argparse.Namespace, scene) -> tuple[float, float]:
     if args.band:
-        w1, w2 = (float(v) for v in args.band.split(":"))
-        return w1, w2
+        return args.band
     band = scene.band or {}
     if band.get("omega_min_rad_s") and band.get("omega_max_rad_s"):
         return float(band["omega_min_rad_s"]), float(band["omega_max_rad_s"])
@@ -37,20 +38,20 @@ def _band(args: argparse.Namespace, scene) -> tuple[float, float]:
 @subcommand("atlas", "accuracy map of a display over a grid of virtual K, B (and design knobs)")
 def _atlas(parser: argparse.ArgumentParser) -> Runner:
     _common(parser)
-    parser.add_argument("--stiffness", required=True, metavar="MIN:MAX:N[:log]",
+    parser.add_argument("--stiffness", required=True, metavar="MIN:MAX:N[:log]", type=_range,
                         help="virtual stiffness grid in N/m (MIN > 0)")
-    parser.add_argument("--damping", required=True, metavar="MIN:MAX:N[:log]",
+    parser.add_argument("--damping", required=True, metavar="MIN:MAX:N[:log]", type=_range,
                         help="virtual damping grid in N s/m")
-    parser.add_argument("--delay", default=None, metavar="MIN:MAX:N",
+    parser.add_argument("--delay", default=None, metavar="MIN:MAX:N", type=_range,
                         help="external delays in s (whole samples of the sample period)")
-    parser.add_argument("--cutoff", default=None, metavar="MIN:MAX:N",
+    parser.add_argument("--cutoff", default=None, metavar="MIN:MAX:N", type=_range,
                         help="velocity-filter cut-offs in rad/s")
-    parser.add_argument("--sample-period", default=None, metavar="MIN:MAX:N",
+    parser.add_argument("--sample-period", default=None, metavar="MIN:MAX:N", type=_range,
                         help="sample periods in s")
-    parser.add_argument("--chunk", default=None, metavar="I/N",
+    parser.add_argument("--chunk", default=None, metavar="I/N", type=_chunk,
                         help="only chunk I of N of the points (one cluster job each; the "
                              "chunk tables concatenate to the map)")
-    parser.add_argument("-o", "--out", required=True, metavar="OUT.parquet",
+    parser.add_argument("-o", "--out", required=True, metavar="OUT.parquet", type=output_file,
                         help="output table (parquet), one row per grid point")
     parser.add_argument("--figure", action="store_true",
                         help="also draw the accuracy maps, one figure per knob setting, "
@@ -64,20 +65,24 @@ def _run_atlas(args: argparse.Namespace) -> int:
     scene = _load("atlas", args.scene)
     if scene is None:
         return 2
+    import math
     from pathlib import Path
 
     from ..atlas import accuracy_atlas, parse_range
+    from ..budget import atlas_estimate
     from ..exceptions import HapfidError
 
     try:
-        knobs = {name: parse_range(text, f"--{flag}") for name, flag, text in (
-            ("delay_s", "delay", args.delay), ("cutoff_rad_s", "cutoff", args.cutoff),
-            ("sample_period_s", "sample-period", args.sample_period)) if text}
+        knobs = {name: parse_range(text) for name, text in (
+            ("delay_s", args.delay), ("cutoff_rad_s", args.cutoff),
+            ("sample_period_s", args.sample_period)) if text}
+        stiffness, damping = parse_range(args.stiffness), parse_range(args.damping)
+        points = stiffness.size * damping.size * math.prod(v.size for v in knobs.values())
+        budget(args).check(atlas_estimate(points, args.points, (args.chunk or (0, 1))[1]),
+                           f"--stiffness {args.stiffness} --damping {args.damping}")
         table = accuracy_atlas(
-            scene, parse_range(args.stiffness, "--stiffness"),
-            parse_range(args.damping, "--damping"), band_rad_s=_band(args, scene),
-            n_points=args.points, weight=args.weight, knobs=knobs,
-            chunk=_chunk(args.chunk))
+            scene, stiffness, damping, band_rad_s=_band(args, scene),
+            n_points=args.points, weight=args.weight, knobs=knobs, chunk=args.chunk)
     except HapfidError as exc:
         print(f"hapfid atlas: {exc}", file=sys.stderr)
         return 2
@@ -94,16 +99,33 @@ def _run_atlas(args: argparse.Namespace) -> int:
     return 0
 
 
-def _chunk(text: str | None) -> tuple[int, int] | None:
-    if not text:
-        return None
+def _chunk(text: str) -> tuple[int, int]:
+    try:
+        i, n = (int(v) for v in text.split("/"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give I/N, e.g. 0/4") from None
+    if not 0 <= i < n:
+        raise argparse.ArgumentTypeError(f"{text!r}: give I/N with 0 <= I < N, e.g. 0/4")
+    return i, n
+
+
+def _range(text: str) -> str:
+    """A grid ``MIN:MAX:N[:log]`` or ``V1,V2,...`` of finite values (hapfid.atlas.parse_range).
+
+    The text is kept (the figures' provenance records it); the runner parses it again.
+    """
+    import numpy as np
+
+    from ..atlas import parse_range
     from ..exceptions import SceneError
 
     try:
-        i, n = (int(v) for v in text.split("/"))
-    except ValueError as exc:
-        raise SceneError(f"--chunk {text!r}: give I/N, e.g. 0/4") from exc
-    return i, n
+        values = parse_range(text)
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    if not np.all(np.isfinite(values)):
+        raise argparse.ArgumentTypeError(f"{text!r}: every value must be a finite number")
+    return text
 
 
 def _figures(table, out, scene, args: argparse.Namespace) -> list:
@@ -132,9 +154,11 @@ def _figures(table, out, scene, args: argparse.Namespace) -> list:
 @subcommand("design", "largest delay, longest sample period, cut-off range within a tolerance")
 def _design(parser: argparse.ArgumentParser) -> Runner:
     _common(parser)
-    parser.add_argument("--stiffness", type=float, required=True, help="virtual K in N/m")
-    parser.add_argument("--damping", type=float, required=True, help="virtual B in N s/m")
-    parser.add_argument("--tolerance", default="10%",
+    parser.add_argument("--stiffness", type=number(above=0, unit="N/m"), required=True,
+                        help="virtual K in N/m")
+    parser.add_argument("--damping", type=number(at_least=0, unit="N s/m"), required=True,
+                        help="virtual B in N s/m")
+    parser.add_argument("--tolerance", default="10%", type=tolerance,
                         help="largest relative error of the characterized K and B (default 10%%)")
     return _run_design
 
@@ -148,10 +172,8 @@ def _run_design(args: argparse.Namespace) -> int:
     from ..atlas import design_limits, format_design
     from ..exceptions import HapfidError
 
-    text = args.tolerance.strip()
-    tol = float(text[:-1]) / 100 if text.endswith("%") else float(text)
     try:
-        answer = design_limits(scene, args.stiffness, args.damping, tolerance=tol,
+        answer = design_limits(scene, args.stiffness, args.damping, tolerance=args.tolerance,
                                band_rad_s=_band(args, scene), n_points=args.points,
                                weight=args.weight)
     except HapfidError as exc:

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from ._registry import Runner, subcommand
+from ._types import add_budget, budget, file_name, integer, number, output_dir
 
 __all__: list[str] = []
 
@@ -27,46 +28,57 @@ def _capture(parser: argparse.ArgumentParser) -> Runner:
                      help="stream from the device emulator over a pty (tests the link)")
     parser.add_argument("--vid", type=_hex, default=None, help="USB vendor id, hex")
     parser.add_argument("--pid", type=_hex, default=None, help="USB product id, hex")
-    parser.add_argument("--baudrate", type=int, default=None, help="default 921600")
-    parser.add_argument("--duration", type=float, help="run length in s (default: the scene's)")
-    parser.add_argument("--run", help="run name (default: the next free dev<N> / clisim<N>; "
+    parser.add_argument("--baudrate", type=integer(at_least=1), default=None,
+                        help="default 921600")
+    parser.add_argument("--duration", type=number(above=0, unit="s"),
+                        help="run length in s (default: the scene's)")
+    parser.add_argument("--run", type=file_name("run name"),
+                        help="run name (default: the next free dev<N> / clisim<N>; "
                         "sim<N> is reserved for the workflow's simulated runs)")
-    parser.add_argument("--out-dir", default=None, help="default data/captures/{scene}")
-    parser.add_argument("--silent-timeout", type=float, default=1.0,
+    parser.add_argument("--out-dir", default=None, type=output_dir,
+                        help="default data/captures/{scene}")
+    parser.add_argument("--silent-timeout", type=number(above=0, unit="s"), default=1.0,
                         help="seconds without a byte before the device counts as silent")
+    add_budget(parser)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     faults = parser.add_argument_group(
         "emulator faults (with --emulate; frame indices count from 0)")
-    faults.add_argument("--fault-garbage", type=float, default=0.0, metavar="FRACTION",
+    faults.add_argument("--fault-garbage", type=number(at_least=0), default=0.0,
+                        metavar="FRACTION",
                         help="garbage bytes per frame byte, in bursts between frames")
     for name, what in (("crc", "sent with a corrupted byte (CRC error)"),
                        ("drop", "never sent"), ("duplicate", "sent twice"),
                        ("collide", "sent with a wrong sequence number and a valid CRC")):
         faults.add_argument(f"--fault-{name}", type=_indices, default=(), metavar="K[,K...]",
                             help=f"frames {what}")
-    faults.add_argument("--fault-reset", type=int, default=None, metavar="K",
+    faults.add_argument("--fault-reset", type=integer(at_least=0), default=None, metavar="K",
                         help="the device restarts at frame K (sequence and clock from 0)")
     faults.add_argument("--fault-stall", type=_stall, default=None, metavar="K:SECONDS",
                         help="the device falls silent before frame K for SECONDS")
-    faults.add_argument("--fault-disconnect", type=int, default=None, metavar="K",
+    faults.add_argument("--fault-disconnect", type=integer(at_least=0), default=None,
+                        metavar="K",
                         help="the link is cut before frame K")
-    faults.add_argument("--fault-seed", type=int, default=0, help="seed of the garbage")
+    faults.add_argument("--fault-seed", type=integer(at_least=0), default=0,
+                        help="seed of the garbage")
     return _run_capture
 
 
 def _indices(text: str) -> tuple[int, ...]:
+    frame = integer(at_least=0)
     try:
-        return tuple(int(k) for k in text.split(",") if k.strip())
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give frame indices as K[,K...]") from None
+        return tuple(frame(k) for k in text.split(",") if k.strip())
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give frame indices >= 0 as K[,K...]"
+                                         ) from None
 
 
 def _stall(text: str) -> tuple[int, float]:
     k, _, seconds = text.partition(":")
     try:
-        return int(k), float(seconds)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: give K:SECONDS, e.g. 500:1.5") from None
+        return integer(at_least=0)(k), number(above=0)(seconds)
+    except argparse.ArgumentTypeError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give K:SECONDS with K >= 0 and "
+                                         "SECONDS > 0, e.g. 500:1.5") from None
 
 
 def _faults(args: argparse.Namespace):  # noqa: ANN202 - a Faults, imported lazily
@@ -79,23 +91,48 @@ def _faults(args: argparse.Namespace):  # noqa: ANN202 - a Faults, imported lazi
                   stall_s=stall_s, disconnect_at=args.fault_disconnect, seed=args.fault_seed)
 
 
-def _next_free(folder: Path, prefix: str) -> str:
+def _taken(folder: Path, run: str) -> Path | None:
+    """The file that holds (or is recording) run ``run``, if any."""
+    for suffix in (".parquet", ".parquet.partial", ".parquet.claim"):
+        if (folder / f"{run}{suffix}").exists():
+            return folder / f"{run}{suffix}"
+    return None
+
+
+def _claim(folder: Path, run: str | None, prefix: str) -> tuple[str, Path]:
+    """Claim a run name atomically: ``{run}.parquet.claim``, created with ``O_EXCL``.
+
+    Two captures started at once cannot take the same default name (each claims the next
+    free ``{prefix}<N>``), and a given ``--run`` that exists or is being recorded is refused.
+    """
+    import os
+
+    from ..exceptions import CaptureError
+
+    folder.mkdir(parents=True, exist_ok=True)
     k = 0
-    while (folder / f"{prefix}{k}.parquet").exists() or (
-        folder / f"{prefix}{k}.parquet.partial"
-    ).exists():
+    while True:
+        name = run or f"{prefix}{k}"
+        held = _taken(folder, name)
+        if held is None:
+            claim = folder / f"{name}.parquet.claim"
+            try:
+                os.close(os.open(claim, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644))
+                return name, claim
+            except FileExistsError:
+                held = claim
+        if run is not None:
+            raise CaptureError(f"--run {run}: {held} already exists (captures are never "
+                               "overwritten, and a .claim is a capture being recorded): "
+                               "choose another --run")
         k += 1
-    return f"{prefix}{k}"
 
 
 _CLI_RUN_OFFSET = 1000
 
 
 def _run_capture(args: argparse.Namespace) -> int:
-    from tqdm import tqdm
-
-    from ..capture import CAPTURE_DIR, check_run_name, link, simulate_run
-    from ..capture.emulator import DeviceEmulator
+    from ..capture import CAPTURE_DIR, check_run_name
     from ..scene import SceneError, load_scene
 
     faults = _faults(args)
@@ -115,13 +152,39 @@ def _run_capture(args: argparse.Namespace) -> int:
         print(f"hapfid capture: {exc}", file=sys.stderr)
         return 2
     folder = Path(args.out_dir or Path(CAPTURE_DIR, scene.name))
-    run = args.run or _next_free(folder, "clisim" if args.simulate else "dev")
     try:
-        check_run_name(run)  # sim<N> belongs to the workflow's simulated runs
+        if args.run:
+            check_run_name(args.run)  # sim<N> belongs to the workflow's simulated runs
     except ValueError as exc:
         print(f"hapfid capture: --run: {exc}", file=sys.stderr)
         return 2
-    path = folder / f"{run}.parquet"
+    if args.simulate or args.emulate:
+        _check_budget(args, scene)
+    run, claim = _claim(folder, args.run, "clisim" if args.simulate else "dev")
+    try:
+        return _record(args, scene, faults, folder / f"{run}.parquet", run)
+    finally:
+        claim.unlink(missing_ok=True)
+
+
+def _check_budget(args: argparse.Namespace, scene) -> None:  # noqa: ANN001 - a Scene
+    """The simulated run and the simulator's stability verdict, against the budget."""
+    from ..budget import loop_roots_estimate, simulation_estimate
+
+    limit = budget(args)
+    duration = args.duration or scene.excitation["duration_s"]
+    for estimate in (loop_roots_estimate(scene), simulation_estimate(scene, duration)):
+        if estimate is not None:
+            limit.check(estimate, f"{args.scene} ({scene.name})")
+
+
+def _record(args: argparse.Namespace, scene, faults, path: Path, run: str) -> int:  # noqa: ANN001
+    """Record (or simulate) run ``run`` of ``scene`` into ``path``."""
+    from tqdm import tqdm
+
+    from ..capture import link, simulate_run
+    from ..capture.emulator import DeviceEmulator
+
     if args.simulate:
         # Each CLI run draws its own noise: run index 1000 + N for clisim<N>, clear of the
         # workflow's sim<N> runs (seeds from the run index, run_seed), so no two runs repeat.

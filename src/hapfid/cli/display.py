@@ -10,6 +10,7 @@ import argparse
 import sys
 
 from ._registry import Runner, subcommand
+from ._types import BandPair, add_budget, budget, integer, number, output_dir
 
 __all__: list[str] = []
 
@@ -18,13 +19,20 @@ _OUT_HELP = "output directory (default: results/displays/{scene}/)"
 
 def _scene_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scene", help="a scene file (YAML) anywhere, e.g. examples/my_display.yaml")
-    parser.add_argument("-o", "--out", default=None, metavar="DIR", help=_OUT_HELP)
+    parser.add_argument("-o", "--out", default=None, metavar="DIR", type=output_dir,
+                        help=_OUT_HELP)
+    add_budget(parser)
 
 
-def _load(command: str, path: str):
-    """The scene, or ``None`` after printing why it cannot be used (bad file, bad field)."""
+def _load(command: str, path: str, args: argparse.Namespace | None = None, times: float = 0):
+    """The scene, or ``None`` after printing why it cannot be used (bad file, bad field).
+
+    With ``args``, the exact stability verdict that the command computes ``times`` times
+    (:func:`hapfid.budget.loop_roots_estimate`) is checked against the command's budget.
+    """
     import warnings
 
+    from ..budget import loop_roots_estimate
     from ..exceptions import HapfidError, StabilityWarning
     from ..scene import load_scene
 
@@ -32,7 +40,13 @@ def _load(command: str, path: str):
         with warnings.catch_warnings():
             # the exact verdict is reported by the command itself
             warnings.simplefilter("ignore", StabilityWarning)
-            return load_scene(path)
+            scene = load_scene(path)
+        if args is not None:
+            for _, variant in scene.variants():
+                estimate = loop_roots_estimate(variant, times)
+                if estimate is not None:
+                    budget(args).check(estimate, f"{path} ({variant.name})")
+        return scene
     except HapfidError as exc:
         print(f"hapfid {command}: {exc}", file=sys.stderr)
         return None
@@ -59,12 +73,13 @@ def _theory(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--model", choices=["continuous", "hybrid", "both"], default="continuous",
                         help="impedance model drawn: continuous (paper eq. 1-7), hybrid "
                              "(sampled-data, Appendix) or both (as Fig. 10); default continuous")
-    parser.add_argument("--points", type=int, default=2000, help="frequency grid points")
+    parser.add_argument("--points", type=integer(at_least=2), default=2000,
+                        help="frequency grid points (>= 2)")
     return _run_theory
 
 
 def _run_theory(args: argparse.Namespace) -> int:
-    scene = _load("theory", args.scene)
+    scene = _load("theory", args.scene, args, times=1)
     if scene is None:
         return 2
     from ..display import write_theory
@@ -86,16 +101,18 @@ def _characterize(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--weight", choices=["per_decade", "linear", "log"], default="per_decade",
                         help="ADE weighting W(w): per_decade (every decade alike; default), "
                              "linear (paper eq. 9, W = 1) or log (W = log10 w)")
-    parser.add_argument("--band", type=float, nargs=2, metavar=("W_MIN", "W_MAX"),
+    parser.add_argument("--band", type=number(above=0, unit="rad/s"), nargs=2,
+                        action=BandPair, metavar=("W_MIN", "W_MAX"),
                         help="characterization band in rad/s (default: the scene's band)")
-    parser.add_argument("--points", type=int, default=2000, help="frequency grid points")
+    parser.add_argument("--points", type=integer(at_least=2), default=2000,
+                        help="frequency grid points (>= 2)")
     parser.add_argument("--model", choices=["continuous", "hybrid"], default="continuous",
                         help="impedance model characterized (default continuous)")
     return _run_characterize
 
 
 def _run_characterize(args: argparse.Namespace) -> int:
-    scene = _load("characterize", args.scene)
+    scene = _load("characterize", args.scene, args, times=1)
     if scene is None:
         return 2
     import warnings
@@ -137,7 +154,8 @@ def _margin(parser: argparse.ArgumentParser) -> Runner:
 
 
 def _run_margin(args: argparse.Namespace) -> int:
-    scene = _load("margin", args.scene)
+    # the verdict, then the margin searches (bounded in hapfid.theory.stability)
+    scene = _load("margin", args.scene, args, times=2)
     if scene is None:
         return 2
     import json
@@ -147,10 +165,24 @@ def _run_margin(args: argparse.Namespace) -> int:
     if args.json:
         summary = margin_summary(scene)
         summary.pop("text")
-        print(json.dumps(summary, indent=2))
+        # JSON has no NaN or infinity: a quantity that does not exist is null
+        print(json.dumps(_json_safe(summary), indent=2, allow_nan=False))
         return 0
     paths = write_margin(scene, args.out)
     print(paths[1].read_text(), end="")
     for path in paths:
         print(path)
     return 0
+
+
+def _json_safe(value):  # noqa: ANN001, ANN202 - any JSON-like value
+    """``value`` with every non-finite float replaced by ``None``."""
+    import math
+
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

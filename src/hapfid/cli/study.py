@@ -6,6 +6,8 @@ import argparse
 import sys
 
 from ._registry import Runner, subcommand
+from ._types import add_budget, budget, file_name, integer, number, output_dir
+from ._types import levels as level_list
 
 __all__: list[str] = []
 
@@ -33,63 +35,74 @@ def _study(parser: argparse.ArgumentParser) -> Runner:
 
     plan = actions.add_parser("plan", help="power to detect an effect, smallest N for a target")
     plan.add_argument("--experiment", required=True, choices=_EXPERIMENTS)
-    plan.add_argument("--participants", type=int, required=True, help="N to report")
-    plan.add_argument("--trials-per-level", type=int, default=2,
+    plan.add_argument("--participants", type=integer(at_least=3), required=True,
+                      help="N to report (>= 3: participant-aware intervals)")
+    plan.add_argument("--trials-per-level", type=integer(at_least=2, even=True), default=2,
                       help="trials per participant and level, even (default 2, the paper's)")
     plan.add_argument("--effect", default="", help="key=value pairs (see below)")
-    plan.add_argument("--levels", default=None,
+    plan.add_argument("--levels", default=None, type=level_list,
                       help="comma-separated levels in ms or Hz (default: the paper's six)")
-    plan.add_argument("--weber", type=float, default=None,
+    plan.add_argument("--weber", type=number(above=0), default=None,
                       help="Weber fraction (default 0.039 stiffness, 0.147 damping)")
-    plan.add_argument("--bias-sd", type=float, default=None,
+    plan.add_argument("--bias-sd", type=number(at_least=0), default=None,
                       help="sd of a participant's bias, a fraction of the value "
                            "(default 0.05 stiffness, 0.15 damping)")
-    plan.add_argument("--start-bias-steps", type=float, default=0.5,
+    plan.add_argument("--start-bias-steps", type=number(at_least=0), default=0.5,
                       help="steps a setting stops short on its start side (default 0.5)")
-    plan.add_argument("--studies", type=int, default=200, help="simulated studies per N")
-    plan.add_argument("--alpha", type=float, default=0.05, help="level of the tests")
-    plan.add_argument("--target-power", type=float, default=0.8)
-    plan.add_argument("--max-participants", type=int, default=60)
-    plan.add_argument("--seed", type=int, default=0)
+    plan.add_argument("--studies", type=integer(at_least=1), default=200,
+                      help="simulated studies per N")
+    plan.add_argument("--alpha", type=number(above=0, below=1), default=0.05,
+                      help="level of the tests")
+    plan.add_argument("--target-power", type=number(above=0, below=1), default=0.8)
+    plan.add_argument("--max-participants", type=integer(at_least=3), default=60)
+    plan.add_argument("--seed", type=integer(at_least=0), default=0)
+    add_budget(plan)
     plan.set_defaults(_action=_run_plan)
 
     sched = actions.add_parser("schedule", help="one trial schedule per participant")
     sched.add_argument("--experiment", required=True, nargs="+",
                        help=f"one or more of {', '.join(_EXPERIMENTS)}, or all")
-    sched.add_argument("--participants", type=int, required=True)
-    sched.add_argument("--trials-per-level", type=int, default=2)
-    sched.add_argument("--seed", type=int, required=True)
+    sched.add_argument("--participants", type=integer(at_least=1), required=True)
+    sched.add_argument("--trials-per-level", type=integer(at_least=2, even=True), default=2)
+    sched.add_argument("--seed", type=integer(at_least=0), required=True)
     sched.add_argument("--levels", action="append", default=[], metavar="EXPERIMENT=V,V,...",
+                       type=_experiment_levels,
                        help="levels of one experiment in ms or Hz (default: the paper's)")
-    sched.add_argument("--prefix", default="P", help="participant identifiers PREFIX01, ...")
-    sched.add_argument("-o", "--out-dir", required=True, help="directory for the CSV files")
+    sched.add_argument("--prefix", default="P", type=file_name("participant prefix"),
+                       help="participant identifiers PREFIX01, ...")
+    sched.add_argument("-o", "--out-dir", required=True, type=output_dir,
+                       help="directory for the CSV files")
     sched.set_defaults(_action=_run_schedule)
     return lambda args: args._action(args)
 
 
-def _numbers(text: str, what: str) -> tuple[float, ...]:
-    try:
-        return tuple(float(v) for v in text.split(",") if v.strip())
-    except ValueError:
-        raise ValueError(f"{what} {text!r}: give comma-separated numbers") from None
+def _experiment_levels(text: str) -> tuple[str, tuple[float, ...]]:
+    name, sep, values = text.partition("=")
+    if not sep or name not in _EXPERIMENTS:
+        raise argparse.ArgumentTypeError(f"{text!r}: use EXPERIMENT=V,V,... with EXPERIMENT "
+                                         f"one of {', '.join(_EXPERIMENTS)}")
+    return name, level_list(values)
 
 
 def _run_plan(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from ..budget import study_plan_estimate
     from ..perception.experiments import experiment
     from ..perception.planning import DEFAULT_LEVELS, DEFAULT_MODELS, Effect, plan_study
 
+    budget(args).check(study_plan_estimate(args.participants, args.max_participants,
+                                           args.studies),
+                       f"--participants {args.participants} --max-participants "
+                       f"{args.max_participants} --studies {args.studies}")
+    levels = args.levels
     try:
         effect = Effect.parse(args.experiment, args.effect)
-        levels = _numbers(args.levels, "--levels") if args.levels else None
         spec = DEFAULT_MODELS[args.experiment]
         if args.weber is not None:
             spec = replace(spec, weber_fraction=args.weber)
         if args.bias_sd is not None:
             spec = replace(spec, participant_bias_sd_fraction=args.bias_sd)
-        if args.participants < 3:
-            raise ValueError("--participants must be >= 3 (participant-aware intervals)")
 
         def progress(r):
             print(f"  N = {r.participants:3d}: ANOVA {r.anova:.3f}, regression {r.regression:.3f}",
@@ -140,13 +153,11 @@ def _run_schedule(args: argparse.Namespace) -> int:
         if unknown:
             raise ValueError(f"unknown experiment(s) {', '.join(unknown)}; use "
                              f"{', '.join(_EXPERIMENTS)} or all")
-        levels = {}
-        for item in args.levels:
-            name, sep, values = item.partition("=")
-            if not sep or name not in names:
-                raise ValueError(f"--levels {item!r}: use EXPERIMENT=V,V,... for a scheduled "
-                                 "experiment")
-            levels[name] = _numbers(values, "--levels")
+        levels = dict(args.levels)
+        unscheduled = sorted(set(levels) - set(names))
+        if unscheduled:
+            raise ValueError(f"--levels {', '.join(unscheduled)}: not a scheduled experiment "
+                             "(add it to --experiment)")
         schedules = schedule_trials(names, args.participants,
                                     trials_per_level=args.trials_per_level, seed=args.seed,
                                     levels=levels, prefix=args.prefix)

@@ -127,6 +127,8 @@ class Effect:
                 params[key] = float(value)
             except ValueError:
                 raise ValueError(f"--effect {item!r}: {value!r} is not a number") from None
+            if not math.isfinite(params[key]):
+                raise ValueError(f"--effect {item!r}: give a finite number")
         return cls(name, MappingProxyType(params))
 
     def value(self, x_file: np.ndarray) -> np.ndarray:

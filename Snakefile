@@ -2,9 +2,11 @@
 # `snakemake --cores 2` builds every figure and table into results/{release}/.
 from snakemake.utils import min_version, validate
 
-from hapfid.validation import config_door
+from hapfid.validation import config_door, config_file_door
 
 min_version("9.0")
+
+config_file_door("config/config.yaml")  # UTF-8 and YAML first: one line, not a traceback
 
 
 configfile: "config/config.yaml"

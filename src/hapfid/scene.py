@@ -159,6 +159,7 @@ class Scene:
         data = copy.deepcopy(dict(mapping))
         _validate_schema(data, source)
         variants = tuple(data.pop("variants", []) or [])
+        _check_variant_ids(variants, source)
         try:
             built = _build(data, source)
         except (ArithmeticError, ValueError, TypeError) as exc:
@@ -426,6 +427,18 @@ def _validate_schema(data: dict[str, Any], source: str) -> None:
     check_schema(data, scene_schema(), source, SceneError, hint=_hint)
 
 
+def _check_variant_ids(variants: tuple[dict[str, Any], ...], source: str) -> None:
+    """Refuse two variants with one id: one scene name, one capture folder for both."""
+    seen: dict[str, int] = {}
+    for i, spec in enumerate(variants):
+        if "id" in spec and spec["id"] in seen:
+            raise SceneError(
+                f"{source}: field variants.{i}.id: {spec['id']!r} is also the id of variants."
+                f"{seen[spec['id']]} (both would be one scene and share one capture folder): "
+                "give each variant its own id")
+        seen.setdefault(spec.get("id"), i)
+
+
 def _hint(err: Any) -> str:
     if err.validator == "required":
         return "see workflow/schemas/scene.schema.yaml for its meaning and unit"
@@ -495,6 +508,7 @@ def _check_consistency(scene: Scene) -> None:
             f"{src}: field band.omega_max_rad_s ({band['omega_max_rad_s']}) must exceed "
             f"band.omega_min_rad_s ({band['omega_min_rad_s']})"
         )
+    _check_excitation(scene)
     delay = scene.effect(Delay.name)
     if scene.has(Sampling.name) and isinstance(delay, Delay):
         try:
@@ -512,6 +526,34 @@ def _check_consistency(scene: Scene) -> None:
             StabilityWarning,
             stacklevel=4,
         )
+
+
+#: Excitation frequencies each type uses: the defaults count only where the type uses them.
+_EXCITATION_FREQUENCIES = {"chirp": ("f_start_hz", "f_stop_hz"), "sine": ("frequency_hz",),
+                           "multisine": ("f_start_hz", "f_stop_hz")}
+
+
+def _check_excitation(scene: Scene) -> None:
+    """Every excitation frequency below the render loop's Nyquist frequency ``1 / (2 T)``.
+
+    Above it the sampled force aliases: a 2000 Hz sine at T = 1 ms excites 2.8e-12 N rms, and
+    a white-noise low-pass at ``f_stop_hz`` above Nyquist failed inside the simulator.
+    """
+    exc, given = scene.excitation, scene.mapping.get("excitation") or {}
+    used = set(_EXCITATION_FREQUENCIES.get(exc["type"], ())) | (
+        {"f_stop_hz"} & set(given) if exc["type"] == "white_noise" else set())
+    nyquist = 0.5 / scene.sample_period_s
+    for key in sorted(used):
+        if exc[key] >= nyquist:
+            origin = "" if key in given else " (its default)"
+            raise SceneError(
+                f"{scene.source}: field excitation.{key}: {exc[key]:g} Hz{origin} is not below "
+                f"the Nyquist frequency {nyquist:g} Hz of render.sample_period_s = "
+                f"{scene.sample_period_s:g} s (give a lower frequency or a shorter period)")
+    if exc["type"] in ("chirp", "multisine") and exc["f_start_hz"] >= exc["f_stop_hz"]:
+        raise SceneError(
+            f"{scene.source}: field excitation.f_start_hz: {exc['f_start_hz']:g} Hz must be "
+            f"below excitation.f_stop_hz ({exc['f_stop_hz']:g} Hz)")
 
 
 def _with_defaults(given: dict[str, Any] | None, schema: dict[str, Any]) -> dict[str, Any]:

@@ -56,6 +56,7 @@ __all__ = [
     "check_structure",
     "check_workflow_config",
     "config_door",
+    "config_file_door",
     "describe_error",
     "load_yaml",
     "loads_yaml",
@@ -259,6 +260,7 @@ def loads_yaml(text: str, source: str, error: ErrorType) -> Any:
 
     """
     try:
+        _count_nodes(text, source, error)
         data = yaml.load(text, Loader=StrictLoader)  # noqa: S506 - StrictLoader is safe
     except yaml.YAMLError as exc:
         raise _fail(error, source, f"not valid YAML: {_yaml_message(exc)}") from None
@@ -266,6 +268,28 @@ def loads_yaml(text: str, source: str, error: ErrorType) -> Any:
         raise _fail(error, source, f"YAML nested deeper than {MAX_DEPTH} levels") from None
     check_structure(data, source, error, finite=False)  # numbers: the caller's schema
     return data
+
+
+def _count_nodes(text: str, source: str, error: ErrorType) -> None:
+    """Refuse more than :data:`MAX_NODES` values before the line-tracking loader builds any.
+
+    The strict loader is pure Python (about 50 kB/s, and 100 bytes of memory per byte of
+    text): a 4.5 MB list took 87 s and 1 GB before the structure check refused it. libyaml's
+    event scanner counts the values of the same text at C speed and stops at the bound, so a
+    refusal costs a fraction of a second whatever the file's size (decision 0171).
+    """
+    loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)(text)
+    nodes = (yaml.ScalarEvent, yaml.MappingStartEvent, yaml.SequenceStartEvent)
+    try:
+        count = 0
+        while loader.check_event():
+            if isinstance(loader.get_event(), nodes):
+                count += 1
+                if count > MAX_NODES:
+                    raise _fail(error, source, f"more than {MAX_NODES} values; is it the right "
+                                "file?")
+    finally:
+        loader.dispose()
 
 
 def load_yaml(path: str | Path, error: ErrorType, what: str = "file") -> Any:
@@ -582,6 +606,7 @@ def check_workflow_config(
         if len(numbers) == len(edges) and any(b <= a for a, b in itertools.pairwise(edges)):
             raise ConfigError(bounded(f"{source}: field {where}: band edges {short_repr(edges)} "
                                       "must increase (give them low to high)"))
+    _check_capture_runs(config, source)
     for name, spec in (config.get("sweeps") or {}).items():
         where = f"sweeps.{name}"
         try:
@@ -593,6 +618,55 @@ def check_workflow_config(
                         base.with_values({path: value})
         except HapfidError as exc:
             raise ConfigError(bounded(f"{source}: field {where}: {exc}")) from None
+
+
+def _check_capture_runs(config: Mapping[str, Any], source: str) -> None:
+    """``runs: 0`` only where every variant has device captures: else it estimates nothing."""
+    import warnings
+
+    from .capture.layout import CAPTURE_DIR
+    from .exceptions import ConfigError, HapfidWarning
+    from .scene import load_scene
+
+    for i, entry in enumerate((config.get("capture") or {}).get("scenes") or []):
+        if entry.get("runs", 1) != 0:
+            continue
+        where = f"{source}: field capture.scenes.{i}.runs"
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", HapfidWarning)
+                variants = [v.name for _, v in load_scene(entry["scene"]).variants()]
+        except HapfidError as exc:
+            raise ConfigError(bounded(f"{where}: {exc}")) from None
+        empty = [v for v in variants if not any(Path(CAPTURE_DIR, v).glob("*.parquet"))]
+        if empty:
+            raise ConfigError(bounded(
+                f"{where}: 0 simulated runs and no device capture in {CAPTURE_DIR}/{empty[0]}/ "
+                f"({len(empty)} of {len(variants)} variants): its estimates would have no "
+                "data; give runs >= 1 or record captures first"))
+
+
+def config_file_door(path: str | Path) -> None:
+    """A config file as text and YAML, before Snakemake's ``configfile:`` reads it.
+
+    Snakemake's own reader reports a non-UTF-8 or malformed file as a traceback of the
+    Snakefile's line; this prints the door's one line naming the file and exits 1.
+
+    Parameters
+    ----------
+    path : str or Path
+        The config file (``config/config.yaml``).
+
+    """
+    import sys
+
+    from .exceptions import ConfigError
+
+    try:
+        load_yaml(path, ConfigError, "config file")
+    except HapfidError as exc:
+        print(f"hapfid: invalid configuration: {exc}", file=sys.stderr)
+        raise SystemExit(1) from None
 
 
 def config_door(config: Mapping[str, Any], configfiles: Any = (),

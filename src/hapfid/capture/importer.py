@@ -215,6 +215,9 @@ def _mat_lookup(data: Mapping[str, Any], source: str, path: Path, key: str) -> n
         else:
             raise CaptureError(f"{path}: {'.'.join(walked[:-1])!r} is not a struct "
                                f"(mapped to {key} as {source!r})")
+    if np.iscomplexobj(node):  # float() would drop the imaginary part silently
+        raise CaptureError(f"{path}: {name!r} (mapped to {key}) is complex; a capture column "
+                           "is real: map its real part (save real(...) in MATLAB)")
     try:
         array = np.asarray(node, dtype=float)
     except (TypeError, ValueError):
@@ -239,14 +242,17 @@ def _mat_lookup(data: Mapping[str, Any], source: str, path: Path, key: str) -> n
 def _read_mat(path: Path, wanted: dict[str, str]) -> dict[str, np.ndarray]:
     from scipy import io
 
+    if path.stat().st_size == 0:
+        raise CaptureError(f"{path}: the .mat file is empty (0 bytes): save the log again")
     try:
         data = io.loadmat(path, squeeze_me=True, simplify_cells=True)
     except NotImplementedError as exc:  # v7.3 files are HDF5
         raise CaptureError(
             f"{path}: a MATLAB v7.3 (HDF5) file; save it with save(..., '-v7') and import that"
         ) from exc
-    except (ValueError, OSError, TypeError) as exc:
-        raise CaptureError(f"{path}: not a readable MATLAB .mat file ({exc})") from exc
+    except (ValueError, OSError, TypeError, io.matlab.MatReadError) as exc:
+        raise CaptureError(f"{path}: not a readable MATLAB .mat file ({exc}); is it truncated? "
+                           "save the log again") from exc
     return {key: _mat_lookup(data, source, path, key) for key, source in wanted.items()}
 
 
@@ -349,8 +355,8 @@ def import_log(
         raise CaptureError(f"{path}: the mapped columns differ in length {lengths}; map "
                            "columns of one table")
     n = next(iter(lengths.values()))
-    if n == 0:
-        raise CaptureError(f"{path}: no samples")
+    if n < 2:  # one row has no sample period to check, no spectrum to estimate
+        raise CaptureError(f"{path}: {n} sample(s); a capture needs at least 2 rows")
     for key in ("time", "position", "force", "command"):
         bad = np.flatnonzero(~np.isfinite(raw[key])) if key in raw else np.zeros(0, int)
         if bad.size:

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from ._registry import Runner, subcommand
+from ._types import integer, number, output_dir
 
 __all__: list[str] = []
 
@@ -17,14 +18,14 @@ def _estimate(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--scene", default=None,
                         help="the scene file of the captures (default: the scene each capture "
                              "records)")
-    parser.add_argument("-o", "--out", default=None, metavar="DIR",
+    parser.add_argument("-o", "--out", default=None, metavar="DIR", type=output_dir,
                         help="output directory (default: results/displays/{scene}/)")
     parser.add_argument("--method", choices=["welch", "h1", "paper"], default=None,
                         help="frequency-domain estimator (default: hapfid.estimate_impedance's, "
                              "segment-averaged H1 'welch')")
-    parser.add_argument("--window-points", type=int, default=None,
+    parser.add_argument("--window-points", type=integer(at_least=1), default=None,
                         help="smoothing window in DFT bins of methods h1 and paper")
-    parser.add_argument("--sysid-cutoff-hz", type=float, default=20.0,
+    parser.add_argument("--sysid-cutoff-hz", type=number(above=0, unit="Hz"), default=20.0,
                         help="low-pass of the time-domain identification (default 20 Hz)")
     return _run_estimate
 

@@ -6,6 +6,7 @@ import argparse
 import sys
 
 from ._registry import Runner, subcommand
+from ._types import file_name, number, output_dir
 
 __all__: list[str] = []
 
@@ -29,10 +30,12 @@ def _import(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--map", required=True, dest="mapping",
                         help="field=source pairs: time=...,position=...,force=...,command=...")
     parser.add_argument("--units", default="", help="field=unit pairs (default SI)")
-    parser.add_argument("--sample-period", type=float, default=None,
+    parser.add_argument("--sample-period", type=number(above=0, unit="s"), default=None,
                         help="the log's sample period in s (default: the scene's)")
-    parser.add_argument("--run", help="run name (default import-{file stem})")
-    parser.add_argument("--out-dir", default=None, help="default data/captures/{scene}")
+    parser.add_argument("--run", type=file_name("run name"),
+                        help="run name (default import-{file stem})")
+    parser.add_argument("--out-dir", default=None, type=output_dir,
+                        help="default data/captures/{scene}")
     parser.add_argument("--allow-gaps", action="store_true",
                         help="accept lost samples (time steps of several periods)")
     return _run_import

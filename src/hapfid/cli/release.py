@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from ._registry import Runner, subcommand
+from ._types import number
 
 __all__: list[str] = []
 
@@ -47,7 +48,7 @@ def _run_audit(args: argparse.Namespace) -> int:
 def _diff(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("release_a", help="results/{release} directory or release name")
     parser.add_argument("release_b", help="results/{release} directory or release name")
-    parser.add_argument("--rtol", type=float, default=0.0,
+    parser.add_argument("--rtol", type=number(at_least=0), default=0.0,
                         help="relative tolerance below which a number has not moved")
     return _run_diff
 

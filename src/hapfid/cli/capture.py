@@ -132,8 +132,11 @@ _CLI_RUN_OFFSET = 1000
 
 
 def _run_capture(args: argparse.Namespace) -> int:
+    import warnings
+
     from ..capture import CAPTURE_DIR, check_run_name
-    from ..scene import SceneError, load_scene
+    from ..scene import SceneError, StabilityWarning, load_scene
+    from .display import _stability_note
 
     faults = _faults(args)
     if faults != type(faults)(seed=faults.seed) and not args.emulate:
@@ -141,7 +144,9 @@ def _run_capture(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     try:
-        base = load_scene(args.scene)
+        with warnings.catch_warnings():  # the exact verdict follows, once the budget allows
+            warnings.simplefilter("ignore", StabilityWarning)
+            base = load_scene(args.scene)
         names = [v.name for _, v in base.variants()]
         name = args.variant or base.name
         name = name if name in names else f"{base.name}-{name}"
@@ -160,6 +165,7 @@ def _run_capture(args: argparse.Namespace) -> int:
         return 2
     if args.simulate or args.emulate:
         _check_budget(args, scene)
+    _stability_note(scene)
     run, claim = _claim(folder, args.run, "clisim" if args.simulate else "dev")
     try:
         return _record(args, scene, faults, folder / f"{run}.parquet", run)

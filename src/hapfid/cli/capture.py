@@ -163,8 +163,7 @@ def _run_capture(args: argparse.Namespace) -> int:
     except ValueError as exc:
         print(f"hapfid capture: --run: {exc}", file=sys.stderr)
         return 2
-    if args.simulate or args.emulate:
-        _check_budget(args, scene)
+    _check_budget(args, scene)
     _stability_note(scene)
     run, claim = _claim(folder, args.run, "clisim" if args.simulate else "dev")
     try:
@@ -174,14 +173,16 @@ def _run_capture(args: argparse.Namespace) -> int:
 
 
 def _check_budget(args: argparse.Namespace, scene) -> None:  # noqa: ANN001 - a Scene
-    """The simulated run and the simulator's stability verdict, against the budget."""
+    """The exact stability verdict and a simulated run (or emulated device), against the budget."""
     from ..budget import loop_roots_estimate, simulation_estimate
 
     limit = budget(args)
-    duration = args.duration or scene.excitation["duration_s"]
-    for estimate in (loop_roots_estimate(scene), simulation_estimate(scene, duration)):
-        if estimate is not None:
-            limit.check(estimate, f"{args.scene} ({scene.name})")
+    estimates = [loop_roots_estimate(scene)]
+    if args.simulate or args.emulate:
+        estimates.append(simulation_estimate(scene, args.duration
+                                             or scene.excitation["duration_s"]))
+    for estimate in filter(None, estimates):
+        limit.check(estimate, f"{args.scene} ({scene.name})")
 
 
 def _record(args: argparse.Namespace, scene, faults, path: Path, run: str) -> int:  # noqa: ANN001

@@ -224,7 +224,8 @@ def cases(tmp: Path, capture: str | None = None) -> list[Case]:
             "time=t,position=x,force=f,command=0", "--out-dir", out), f[key])
     add("valid", "margin --json of an unsampled scene", ("margin", f["unsampled"], "--json"),
         "", valid=True, json_stdout=True)
-    add("valid", "theory", ("theory", S05, "-o", out, "--points", "50"), "", valid=True)
+    add("valid", "schedule", ("study", "schedule", "--experiment", "delay_damping",
+        "--participants", "2", "--seed", "1", "-o", out, "--prefix", "lab.A-"), "", valid=True)
     return found
 
 

@@ -38,9 +38,8 @@ from hapfid.validation import check_workflow_config, config_file_door
 
 @pytest.fixture(scope="module")
 def hostile(tmp_path_factory):
-    """The benchmark's cases, their files made once (the slow valid theory run left out)."""
-    tmp = tmp_path_factory.mktemp("hostile")
-    return {c.name: c for c in cases(tmp) if c.name != "theory"}
+    """The benchmark's cases, their files made once."""
+    return {c.name: c for c in cases(tmp_path_factory.mktemp("hostile"))}
 
 
 def _names() -> list[str]:
@@ -48,7 +47,7 @@ def _names() -> list[str]:
     from pathlib import Path
 
     with tempfile.TemporaryDirectory() as tmp:
-        return [c.name for c in cases(Path(tmp)) if c.name != "theory"]
+        return [c.name for c in cases(Path(tmp))]
 
 
 def _run(case: Case, capsys) -> tuple[int, str, str]:

@@ -368,6 +368,21 @@ def _markdown(summary: dict[str, dict]) -> str:
     return "\n".join(lines)
 
 
+def compare(before: Path, after: Path) -> str:
+    """The docs' table: outcome counts before -> after, and the cost of the refusals after."""
+    old, new = (json.loads(Path(p).read_text())["summary"] for p in (before, after))
+    lines = ["| category | cases | clear | unclear | silent wrong | crash or hang | refusal "
+             "after: max CPU s, wall s, MB |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for name, c in new.items():
+        b = old.get(name, {})
+        cells = [f"{b.get(k, 0)} → {c.get(k, 0)}" if k != "cases" else str(c.get(k, 0))
+                 for k in ("cases", "clear", "unclear", "silent_wrong", "crash_or_hang")]
+        cost = (f"{c['max_cpu_seconds']:.2f}, {c['max_seconds']:.2f}, {c['max_rss_mb']:.0f}"
+                if "max_rss_mb" in c else "-")
+        lines.append(f"| {name} | " + " | ".join(cells) + f" | {cost} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run every case and write ``results/benchmarks/hostile_cli_{label}.{json,md}``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -375,7 +390,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--workflow", default=str(ROOT), help="tree whose workflow is copied")
     parser.add_argument("--skip-config", action="store_true")
     parser.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
+    parser.add_argument("--compare", nargs=2, metavar=("BEFORE.json", "AFTER.json"),
+                        help="only print the before -> after table of two runs")
     args = parser.parse_args(argv)
+    if args.compare:
+        print(compare(*map(Path, args.compare)))
+        return 0
     env = {**os.environ, "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
     rows = []
     with tempfile.TemporaryDirectory() as name:

@@ -138,8 +138,11 @@ def _run_capture(args: argparse.Namespace) -> int:
     from ..scene import SceneError, StabilityWarning, load_scene
     from .display import _stability_note
 
-    faults = _faults(args)
-    if faults != type(faults)(seed=faults.seed) and not args.emulate:
+    # Checked on the options: the emulator (and the simulator under it) is imported only to run.
+    faulted = (args.fault_garbage, args.fault_crc, args.fault_drop, args.fault_duplicate,
+               args.fault_collide, args.fault_stall, args.fault_reset is not None,
+               args.fault_disconnect is not None)
+    if any(faulted) and not args.emulate:
         print("hapfid capture: --fault-* options inject faults into the emulator: add --emulate",
               file=sys.stderr)
         return 2
@@ -167,7 +170,7 @@ def _run_capture(args: argparse.Namespace) -> int:
     _stability_note(scene)
     run, claim = _claim(folder, args.run, "clisim" if args.simulate else "dev")
     try:
-        return _record(args, scene, faults, folder / f"{run}.parquet", run)
+        return _record(args, scene, folder / f"{run}.parquet", run)
     finally:
         claim.unlink(missing_ok=True)
 
@@ -185,7 +188,7 @@ def _check_budget(args: argparse.Namespace, scene) -> None:  # noqa: ANN001 - a 
         limit.check(estimate, f"{args.scene} ({scene.name})")
 
 
-def _record(args: argparse.Namespace, scene, faults, path: Path, run: str) -> int:  # noqa: ANN001
+def _record(args: argparse.Namespace, scene, path: Path, run: str) -> int:  # noqa: ANN001
     """Record (or simulate) run ``run`` of ``scene`` into ``path``."""
     from tqdm import tqdm
 
@@ -203,7 +206,7 @@ def _record(args: argparse.Namespace, scene, faults, path: Path, run: str) -> in
         return 0
     n = round((args.duration or scene.excitation["duration_s"]) / scene.sample_period_s)
     baud = args.baudrate or link.DEFAULT_BAUDRATE
-    emulator = DeviceEmulator(scene, args.duration, faults=faults) if args.emulate else None
+    emulator = DeviceEmulator(scene, args.duration, faults=_faults(args)) if args.emulate else None
     try:
         with _port_path(args, emulator) as url:
             port, low_latency = link.open_port(url, baud)

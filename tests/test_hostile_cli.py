@@ -227,3 +227,10 @@ def test_budget_environment_is_read(monkeypatch):
     assert Budget.resolve().memory_bytes == 2**30
     assert Budget.resolve(memory="2GiB").memory_bytes == 2**31
     assert os.environ["HAPFID_MEMORY_BUDGET"] == "1GiB"
+
+
+def test_an_atlas_point_beyond_the_budget_is_not_advised_chunks():
+    with pytest.raises(BudgetError, match="smaller --delay"):
+        Budget.resolve().check(atlas_estimate(12, 50, degree=10**6), "--delay 0:1000:2")
+    with pytest.raises(BudgetError, match="--chunk I/"):
+        Budget.resolve().check(atlas_estimate(10**7, 100, degree=5), "--stiffness")

@@ -241,13 +241,16 @@ class Budget:
 
 
 # --- the estimates ---------------------------------------------------------------------------
-def loop_degree(scene) -> int:  # noqa: ANN001 - a Scene (imported lazily)
+def loop_degree(scene, delay_s: float | None = None,  # noqa: ANN001 - a Scene
+                sample_period_s: float | None = None) -> int:
     """Degree of the sampled loop's characteristic polynomial: the delay plus a few.
 
     Parameters
     ----------
     scene : Scene
         The display.
+    delay_s, sample_period_s : float, optional
+        Replacing the scene's (an atlas's knobs).
 
     Returns
     -------
@@ -256,8 +259,8 @@ def loop_degree(scene) -> int:  # noqa: ANN001 - a Scene (imported lazily)
         sample of the zero-order hold: an upper bound within a few of the exact degree.
 
     """
-    T = scene.sample_period_s
-    return int(round(scene.delay_s / T)) + 5
+    T = scene.sample_period_s if sample_period_s is None else sample_period_s
+    return int(round((scene.delay_s if delay_s is None else delay_s) / T)) + 5
 
 
 def loop_roots_estimate(scene, times: float = 1.0) -> Estimate | None:  # noqa: ANN001
@@ -309,7 +312,8 @@ def simulation_estimate(scene, duration_s: float) -> Estimate:  # noqa: ANN001
         "record a shorter --duration (several runs pool into one estimate)")
 
 
-def atlas_estimate(points: int, n_points: int, chunks: int = 1) -> Estimate:
+def atlas_estimate(points: int, n_points: int, chunks: int = 1,
+                   budget: Budget | None = None, degree: int = 0) -> Estimate:
     """An atlas of ``points`` grid points, each fitted on ``n_points`` frequencies.
 
     Parameters
@@ -320,6 +324,11 @@ def atlas_estimate(points: int, n_points: int, chunks: int = 1) -> Estimate:
         Frequencies of the characterization grid.
     chunks : int, optional
         The map is computed as one chunk of ``chunks`` (``--chunk I/N``).
+    budget : Budget, optional
+        The budget the advised chunk count fits (default :meth:`Budget.resolve`).
+    degree : int, optional
+        Degree of the loop polynomial whose roots give each point's verdict (0: unsampled);
+        the roots of a chunk's points are found in one batch.
 
     Returns
     -------
@@ -327,13 +336,20 @@ def atlas_estimate(points: int, n_points: int, chunks: int = 1) -> Estimate:
 
     """
     per_chunk = math.ceil(points / chunks)
-    need = BASE_BYTES + ATLAS_BYTES_PER_POINT_FREQUENCY * per_chunk * n_points
-    room = max(1.0, Budget.resolve().memory_bytes - BASE_BYTES)
-    advice = math.ceil(ATLAS_BYTES_PER_POINT_FREQUENCY * points * n_points / room)
+    per_point = ATLAS_BYTES_PER_POINT_FREQUENCY * n_points + ROOTS_BYTES_PER_N2 * degree**2
+    need = BASE_BYTES + per_point * per_chunk
+    room = max(1.0, (budget or Budget.resolve()).memory_bytes - BASE_BYTES)
+    advice = math.ceil(per_point * points / room)
+    if per_point > room:  # one point alone does not fit: chunks cannot help
+        return Estimate(
+            f"an atlas point's verdict (roots of a degree-{degree} loop polynomial)",
+            BASE_BYTES + per_point, ROOTS_S_PER_N3 * degree**3,
+            "give smaller --delay values (the loop's degree is the delay in samples)")
     return Estimate(
         f"an atlas of {per_chunk} points x {n_points} frequencies"
+        + (f", each with a degree-{degree} loop verdict" if degree else "")
         + (f" (one chunk of {chunks})" if chunks > 1 else ""),
-        need, ATLAS_S_PER_POINT_FREQUENCY * per_chunk * n_points,
+        need, per_chunk * (ATLAS_S_PER_POINT_FREQUENCY * n_points + ROOTS_S_PER_N3 * degree**3),
         f"compute it in chunks, one job each: --chunk I/{max(advice, 2 * chunks)} for "
         "I = 0, 1, ... (hapfid.atlas.join_atlas joins them), or fewer points")
 

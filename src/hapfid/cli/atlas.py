@@ -69,7 +69,7 @@ def _run_atlas(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from ..atlas import accuracy_atlas, parse_range
-    from ..budget import atlas_estimate
+    from ..budget import atlas_estimate, loop_degree
     from ..exceptions import HapfidError
 
     try:
@@ -78,8 +78,14 @@ def _run_atlas(args: argparse.Namespace) -> int:
             ("sample_period_s", args.sample_period)) if text}
         stiffness, damping = parse_range(args.stiffness), parse_range(args.damping)
         points = stiffness.size * damping.size * math.prod(v.size for v in knobs.values())
-        budget(args).check(atlas_estimate(points, args.points, (args.chunk or (0, 1))[1]),
-                           f"--stiffness {args.stiffness} --damping {args.damping}")
+        limit = budget(args)
+        # the verdict of every point: the loop's degree at the largest delay of the map
+        delay = float(max(knobs.get("delay_s", [scene.delay_s])))
+        period = float(min(knobs.get("sample_period_s", [scene.sample_period_s])))
+        degree = loop_degree(scene, delay, period) if scene.has("sampling") else 0
+        limit.check(atlas_estimate(points, args.points, (args.chunk or (0, 1))[1], limit,
+                                   degree), f"--stiffness {args.stiffness} --damping "
+                    f"{args.damping}")
         table = accuracy_atlas(
             scene, stiffness, damping, band_rad_s=_band(args, scene),
             n_points=args.points, weight=args.weight, knobs=knobs, chunk=args.chunk)

@@ -207,6 +207,8 @@ def cases(tmp: Path, capture: str | None = None) -> list[Case]:
             f["delay_1e6"])
     add("budgets", "capture delay 1e6 samples", ("capture", "--scene", f["delay_1e6"],
         "--simulate", "--duration", "0.5", "--out-dir", out), f["delay_1e6"])
+    add("budgets", "theory --points 1e9", ("theory", S05, "-o", out, "--points", "1000000000"),
+        "--points")
     add("budgets", "margin delay 2e4 samples", ("margin", f["delay_2e4"], "-o", out),
         f["delay_2e4"])
     add("budgets", "atlas 1e7 points", ("atlas", S05, "--stiffness", "1:1e6:100000",

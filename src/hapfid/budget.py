@@ -33,6 +33,7 @@ __all__ = [
     "Estimate",
     "atlas_estimate",
     "format_bytes",
+    "grid_estimate",
     "loop_degree",
     "loop_roots_estimate",
     "parse_duration",
@@ -58,6 +59,9 @@ ATLAS_BYTES_PER_POINT_FREQUENCY = 100.0
 #: Study plan: seconds per simulated study, plus per participant of it.
 PLAN_S_PER_STUDY = 0.2
 PLAN_S_PER_PARTICIPANT = 2.5e-3
+#: A theory or characterization frequency grid: seconds and bytes per frequency.
+GRID_S_PER_POINT = 2e-5
+GRID_BYTES_PER_POINT = 2000.0
 #: What the interpreter and its imports hold before the work (bytes).
 BASE_BYTES = 200e6
 
@@ -287,6 +291,27 @@ def loop_roots_estimate(scene, times: float = 1.0) -> Estimate | None:  # noqa: 
         f"{n - 5} samples of T = {scene.sample_period_s:g} s)",
         BASE_BYTES + ROOTS_BYTES_PER_N2 * n * n, times * ROOTS_S_PER_N3 * n**3,
         "shorten effects.delay.delay_s (in samples of render.sample_period_s)")
+
+
+def grid_estimate(n_points: int, variants: int = 1) -> Estimate:
+    """The impedances (and figure or fit) of ``variants`` scenes on ``n_points`` frequencies.
+
+    Parameters
+    ----------
+    n_points : int
+        Frequencies of the grid (``--points``).
+    variants : int, optional
+        Scenes evaluated on it.
+
+    Returns
+    -------
+    Estimate
+
+    """
+    n = n_points * variants
+    return Estimate(f"{variants} scene(s) on a grid of {n_points} frequencies",
+                    BASE_BYTES + GRID_BYTES_PER_POINT * n, GRID_S_PER_POINT * n,
+                    "give fewer --points")
 
 
 def simulation_estimate(scene, duration_s: float) -> Estimate:  # noqa: ANN001

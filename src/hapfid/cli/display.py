@@ -32,7 +32,7 @@ def _load(command: str, path: str, args: argparse.Namespace | None = None, times
     """
     import warnings
 
-    from ..budget import loop_roots_estimate
+    from ..budget import grid_estimate, loop_roots_estimate
     from ..exceptions import HapfidError, StabilityWarning
     from ..scene import load_scene
 
@@ -42,10 +42,13 @@ def _load(command: str, path: str, args: argparse.Namespace | None = None, times
             warnings.simplefilter("ignore", StabilityWarning)
             scene = load_scene(path)
         if args is not None:
-            for _, variant in scene.variants():
+            limit, variants = budget(args), [v for _, v in scene.variants()]
+            if getattr(args, "points", None):
+                limit.check(grid_estimate(args.points, len(variants)), "--points")
+            for variant in variants:
                 estimate = loop_roots_estimate(variant, times)
                 if estimate is not None:
-                    budget(args).check(estimate, f"{path} ({variant.name})")
+                    limit.check(estimate, f"{path} ({variant.name})")
         return scene
     except HapfidError as exc:
         print(f"hapfid {command}: {exc}", file=sys.stderr)

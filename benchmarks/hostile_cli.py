@@ -340,20 +340,21 @@ def run_config(tmp: Path, workflow: Path, env: dict) -> list[dict]:
 # --- the table ---------------------------------------------------------------------------------
 def _summary(rows: list[dict]) -> dict[str, dict]:
     table: dict[str, dict] = defaultdict(Counter)
-    costs: dict[str, list[tuple[float, float]]] = defaultdict(list)
+    costs: dict[str, list[dict]] = defaultdict(list)
     for row in rows:
         table[row["category"]]["cases"] += 1
         table[row["category"]][row["outcome"]] += 1
-        if row["outcome"] == "clear" and "max_rss_bytes" in row and row["category"] != "valid":
-            costs[row["category"]].append((row["cpu_seconds"], row["seconds"],
-                                           row["max_rss_bytes"]))
+        if row["outcome"] == "clear" and "seconds" in row and row["category"] != "valid":
+            costs[row["category"]].append(row)
     out = {}
     for name, counts in table.items():
         entry = dict(counts)
-        if costs.get(name):
-            entry["max_cpu_seconds"] = round(max(c for c, _, _ in costs[name]), 3)
-            entry["max_seconds"] = round(max(s for _, s, _ in costs[name]), 3)
-            entry["max_rss_mb"] = round(max(m for _, _, m in costs[name]) / 1e6, 1)
+        for key, column, scale in (("max_cpu_seconds", "cpu_seconds", 1),
+                                   ("max_seconds", "seconds", 1),
+                                   ("max_rss_mb", "max_rss_bytes", 1e6)):
+            values = [r[column] / scale for r in costs.get(name, []) if column in r]
+            if values:  # a workflow config case (snakemake -n) has its wall time only
+                entry[key] = round(max(values), 3 if scale == 1 else 1)
         out[name] = entry
     return out
 
@@ -372,15 +373,16 @@ def _markdown(summary: dict[str, dict]) -> str:
 
 def compare(before: Path, after: Path) -> str:
     """The docs' table: outcome counts before -> after, and the cost of the refusals after."""
-    old, new = (json.loads(Path(p).read_text())["summary"] for p in (before, after))
+    old, new = (_summary(json.loads(Path(p).read_text())["cases"]) for p in (before, after))
     lines = ["| category | cases | clear | unclear | silent wrong | crash or hang | refusal "
              "after: max CPU s, wall s, MB |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for name, c in new.items():
         b = old.get(name, {})
         cells = [f"{b.get(k, 0)} → {c.get(k, 0)}" if k != "cases" else str(c.get(k, 0))
                  for k in ("cases", "clear", "unclear", "silent_wrong", "crash_or_hang")]
-        cost = (f"{c['max_cpu_seconds']:.2f}, {c['max_seconds']:.2f}, {c['max_rss_mb']:.0f}"
-                if "max_rss_mb" in c else "-")
+        cost = ", ".join(f"{c[k]:.{d}f}" if k in c else "-" for k, d in (
+            ("max_cpu_seconds", 2), ("max_seconds", 2), ("max_rss_mb", 0)))
+        cost = "-" if cost == "-, -, -" else cost
         lines.append(f"| {name} | " + " | ".join(cells) + f" | {cost} |")
     return "\n".join(lines)
 

@@ -45,7 +45,7 @@ __all__ = [
 #: Default time budget of one command, in s.
 DEFAULT_TIME_BUDGET_S = 3600.0
 
-# Rates measured on the 2-core reference machine (benchmarks/hostile_cli.py prints them),
+# Rates measured on the 2-core reference machine (decision 0171 lists the measurements),
 # rounded up: an estimate errs towards refusing late rather than early.
 #: Eigenvalues of a dense n x n companion matrix: seconds per n^3, bytes per n^2.
 ROOTS_S_PER_N3 = 3e-9

@@ -64,16 +64,19 @@ def _build(work: Path, name: str, env: dict[str, str]) -> Path:
     return tree / "results" / RELEASE
 
 
-def _largest_move(cells: list[tuple[int, str, str, str]]) -> float:
-    worst = 0.0
-    for _, _, a, b in cells:
+def _largest_move(cells: list[tuple[int, str, str, str]]) -> tuple[float, str]:
+    """The largest relative move among the cells and its column (inf: a text cell moved)."""
+    worst, where = 0.0, ""
+    for _, column, a, b in cells:
         try:
             fa, fb = float(a), float(b)
         except ValueError:
-            return math.inf
+            return math.inf, f"{column}: {a} -> {b}"
         scale = max(abs(fa), abs(fb))
-        worst = max(worst, abs(fa - fb) / scale if scale else 0.0)
-    return worst
+        move = abs(fa - fb) / scale if scale else 0.0
+        if move > worst:
+            worst, where = move, column
+    return worst, where
 
 
 def _rows(name: str, reference: Path, release: Path) -> list[dict]:
@@ -82,13 +85,16 @@ def _rows(name: str, reference: Path, release: Path) -> list[dict]:
     exact, loose = diff_releases(reference, release), diff_releases(reference, release, 1e-10)
     rows = [{"build": name, "file": "(all)", "files": len(a), "byte_identical": byte_equal,
              "content_changed_rtol0": len(exact.changed),
-             "content_changed_rtol1e-10": len(loose.changed), "largest_rel_move": ""}]
+             "content_changed_rtol1e-10": len(loose.changed), "largest_rel_move": "",
+             "column": "", "cells_moved": ""}]
     for path in exact.changed:
         cells = exact.moved.get(path, [])
+        move, column = _largest_move(cells) if cells else (math.nan, "pixels")
         rows.append({"build": name, "file": path, "files": 1, "byte_identical": 0,
                      "content_changed_rtol0": 1,
                      "content_changed_rtol1e-10": int(path in loose.changed),
-                     "largest_rel_move": f"{_largest_move(cells):.3g}" if cells else "pixels"})
+                     "largest_rel_move": f"{move:.3g}", "column": column,
+                     "cells_moved": len(cells)})
     return rows
 
 
@@ -96,9 +102,10 @@ def main(argv: list[str] | None = None) -> int:
     """Build the four releases and write the comparison table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=output_dir() / "reproducibility.csv")
+    parser.add_argument("--keep", type=Path, help="build the trees here and keep them")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="hapfid-repro-") as tmp:
-        work = Path(tmp)
+        work = args.keep or Path(tmp)
         builds = {
             "default": {},
             "default again": {},

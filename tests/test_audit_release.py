@@ -83,3 +83,18 @@ def test_figures_embed_their_provenance_without_the_creation_time(chain):
     assert embedded["rule"] == "table" and "created" not in embedded
     assert embedded["inputs"]["estimate"][0]["path"] == "estimate.parquet"
     assert PARQUET_KEY.encode() in (chain / "rel" / "fig99_demo.pdf").read_bytes()
+
+
+def test_a_parquet_output_is_the_same_bytes_whenever_it_is_written(tmp_path, monkeypatch):
+    # its embedded record leaves out the creation time, as a figure's does
+    from hapfid.provenance import read_parquet_provenance, write_parquet
+
+    table = pd.DataFrame({"z": [0.5, 1.5]})
+    digests = []
+    for epoch in ("1000", "2000"):
+        monkeypatch.setenv("SOURCE_DATE_EPOCH", epoch)
+        path = write_parquet(table, tmp_path / f"t{epoch}.parquet",
+                             provenance_record(rule="estimate", params={"w": 1}))
+        digests.append(path.read_bytes())
+        assert "created" not in read_parquet_provenance(path)
+    assert digests[0] == digests[1]

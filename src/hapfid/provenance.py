@@ -257,7 +257,8 @@ def write_parquet(
 ) -> Path:
     """Write a DataFrame to parquet with its provenance record in the file metadata.
 
-    The record is stored as JSON under :data:`PARQUET_KEY`, beside pandas' own metadata, and
+    The record is stored as JSON under :data:`PARQUET_KEY` (without its ``created`` time, so
+    the file's bytes are reproducible), beside pandas' own metadata, and
     each ``extra_metadata`` entry as JSON under its own key; the file is written to a temporary
     name and renamed, so a reader never sees half a file.
 
@@ -280,7 +281,10 @@ def write_parquet(
     path.parent.mkdir(parents=True, exist_ok=True)
     arrow = pa.Table.from_pandas(table, preserve_index=False)
     meta = dict(arrow.schema.metadata or {})
-    meta[PARQUET_KEY.encode()] = json.dumps(_jsonable(dict(record)), sort_keys=True).encode()
+    # Without its creation time, as a figure embeds it: the same inputs give the same bytes
+    # (a capture keeps its own start_time; the file's mtime says when it was written).
+    embedded = {k: v for k, v in dict(record).items() if k != "created"}
+    meta[PARQUET_KEY.encode()] = json.dumps(_jsonable(embedded), sort_keys=True).encode()
     for key, value in (extra_metadata or {}).items():
         meta[key.encode()] = json.dumps(_jsonable(value), sort_keys=True).encode()
     tmp = path.with_name(path.name + ".tmp")

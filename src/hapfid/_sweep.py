@@ -33,7 +33,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 __all__ = ["DEGREE", "FLATNESS", "MAX_DEGREE", "MAX_INFLATION", "MIN_HALF_BINS",
-           "RELATIVE_HALF_WIDTH", "local_polynomial"]
+           "RELATIVE_HALF_WIDTH", "half_width", "local_polynomial", "window_estimate"]
 
 #: Degree of the local polynomials of G and of the transient to start from (decision 0134).
 DEGREE = 4
@@ -77,7 +77,7 @@ def local_polynomial(
         Per frequency: ``G``, ``rel`` (standard error of each of Re and Im over ``|G|``),
         ``dof`` (real degrees of freedom of ``rel``), ``degree`` (of the local polynomials),
         ``approx`` (the significant change of a degree the window cannot afford, over ``|G|``;
-        0 where there is none), ``coherence`` (the share of
+        0 where there is none), ``half_bins`` (the window's half-width), ``coherence`` (the share of
         the window's output power that is not noise), ``inflation`` (the variance of ``G``
         over ``s^2 / sum |F|^2``) and ``valid`` (the force excites the whole window and
         ``inflation`` is at most ``MAX_INFLATION``).
@@ -88,10 +88,11 @@ def local_polynomial(
         "dof": np.zeros(size), "degree": np.zeros(size, int), "approx": np.zeros(size),
         "coherence": np.zeros(size),
         "valid": np.zeros(size, bool), "inflation": np.full(size, np.nan),
+        "half_bins": np.zeros(size, int),
     }
     for i in np.flatnonzero(where):
-        half = max(MIN_HALF_BINS, int(RELATIVE_HALF_WIDTH * omega[i] / dw))
-        best = _window_estimate(F, M, omega[i] / dw, half)
+        out["half_bins"][i] = half_width(omega[i], dw)
+        best = window_estimate(F, M, omega[i] / dw, out["half_bins"][i])
         if best is None:
             continue
         for key in ("G", "rel", "dof", "degree", "approx", "coherence", "inflation"):
@@ -100,7 +101,12 @@ def local_polynomial(
     return out
 
 
-def _window_estimate(F: np.ndarray, M: np.ndarray, at: float, half: int) -> dict | None:
+def half_width(omega: float, dw: float) -> int:
+    """The window's half-width in bins at ``omega`` rad/s for bins ``dw`` apart."""
+    return max(MIN_HALF_BINS, int(RELATIVE_HALF_WIDTH * omega / dw))
+
+
+def window_estimate(F: np.ndarray, M: np.ndarray, at: float, half: int) -> dict | None:
     """The local polynomial estimate at bin position ``at`` over ``2 half + 1`` bins, or None."""
     k = int(round(at))
     if k - half < 1 or k + half >= F.size:

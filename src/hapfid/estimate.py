@@ -90,9 +90,10 @@ Error band and trust
     that is a sweep as a whole (at least ``SWEEP_RECORD_SHARE`` of its excited frequencies
     swept) has no taper where it can be helped: at its swept frequencies the local polynomial
     method on the whole record's DFT (:mod:`hapfid._sweep`, decision 0134) replaces the
-    segment-averaged estimate wherever the force excites the method's window and the record's
-    transient can be told from the response; ``settings["sweep"]`` is then
-    ``"local_polynomial"`` (else None).
+    segment-averaged estimate wherever the force excites the method's window, the record's
+    transient can be told from the response and its model holds (narrower windows and the
+    segment-averaged estimate agree with it, :mod:`hapfid._sweep_check`);
+    ``settings["sweep"]`` is then ``"local_polynomial"`` (else None).
 
     What the band does not hold: the resolution bias of a resonance too sharp for the
     segments. A Hann segment averages ``G`` over a spectral window whose second moment is
@@ -130,6 +131,7 @@ from ._frames import quantity, summary_html
 from ._series import Series, as_series
 from ._shared_spectra import shared, shared_series, shared_spectra
 from ._sweep import local_polynomial
+from ._sweep_check import check_local_polynomial
 from .exceptions import EstimationError
 from .theory.effective import ORDERS, EffectiveImpedances, effective_impedances
 
@@ -1048,7 +1050,9 @@ def _welch_estimate(
     if (line_bins is None and segment_s is None and np.any(excited)
             and swept_at[excited].mean() >= SWEEP_RECORD_SHARE):
         w_bins, F_rec, M_rec = _record_spectra(series, motion, align)
-        sweep = local_polynomial(F_rec, M_rec, w_bins[1], w, swept_at & excited)
+        sweep = check_local_polynomial(
+            local_polynomial(F_rec, M_rec, w_bins[1], w, swept_at & excited), F_rec, M_rec,
+            w_bins[1], w, {"G": G, "rel": rel, "lag": TAPER_BOUND * taper, "resolution": bias})
         on_sweep = sweep["valid"]
         G[on_sweep], rel[on_sweep] = sweep["G"][on_sweep], sweep["rel"][on_sweep]
         coherence[on_sweep] = sweep["coherence"][on_sweep]

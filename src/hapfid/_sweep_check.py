@@ -33,10 +33,12 @@ import numpy as np
 
 from ._sweep import MAX_INFLATION, MIN_HALF_BINS, window_estimate
 
-__all__ = ["CHI2_95", "NARROW_SHARE", "check_local_polynomial"]
+__all__ = ["CHI2_95", "FALSE_ALARM", "NARROW_SHARE", "check_local_polynomial"]
 
 #: Each narrower window's half-width as a share of the previous one's.
 NARROW_SHARE = 0.5
+#: Chance that a window whose model holds is narrowed all the same (its noise alone).
+FALSE_ALARM = 0.01
 #: 95 % quantile of |e| / sigma for a circular complex error whose Re and Im each have
 #: standard deviation sigma: sqrt(-2 ln 0.05) (chi-square with 2 degrees of freedom).
 CHI2_95 = float(np.sqrt(-2.0 * np.log(0.05)))
@@ -109,9 +111,15 @@ def _widest_agreeing(fits: list[dict]) -> dict:
     one's width confirms it, its ``approx`` holds the wider neighbour's change: the bias
     it can detect.
     """
-    agree = lambda a, b: abs(a["G"] - b["G"]) <= abs(b["G"]) * (  # noqa: E731
-        CHI2_95 * b["rel"] + b["approx"])
-    k = next(k for k, fit in enumerate(fits) if all(agree(fit, b) for b in fits[k + 1:]))
+    def agrees(k: int) -> bool:
+        # |e| / sigma of a circular complex error exceeds c with probability exp(-c^2 / 2):
+        # c for FALSE_ALARM over the narrower windows compared (Bonferroni)
+        others = fits[k + 1:]
+        c = np.sqrt(-2.0 * np.log(FALSE_ALARM / max(len(others), 1)))
+        return all(abs(fits[k]["G"] - b["G"]) <= abs(b["G"]) * (c * b["rel"] + b["approx"])
+                   for b in others)
+
+    k = next(k for k in range(len(fits)) if agrees(k))
     chosen = dict(fits[k])
     confirmed = any(b["half"] <= NARROW_SHARE * chosen["half"] + 0.5 for b in fits[k + 1:])
     if k > 0 and not confirmed:

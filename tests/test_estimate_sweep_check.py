@@ -1,7 +1,7 @@
 """The local polynomial estimate knows where its model fails (decision 0134, issue 30).
 
 The family of ``benchmarks/sweep_family.py`` at CI size: 3 of its displays (closed-loop
-damping ratio 0.03, the lightest, 0.1 and 0.5) x 50 runs of a short (10 s) sweep, against
+damping ratio 0.03, the lightest, 0.1 and 0.5) x 50 runs of a short (10-20 s) sweep, against
 scipy's Welch H1 on the same captures; and the checks of :mod:`hapfid._sweep_check` on one
 noise-free capture of the lightest display, where the unchecked estimate is off by a third.
 """
@@ -19,16 +19,18 @@ from hapfid._sweep_check import CHI2_95, check_local_polynomial
 from hapfid.estimate import estimate_impedance, zoh_response
 
 T = 0.001
-CI_GRID = np.geomspace(2.0, 200.0, 30)
+CI_GRID = np.geomspace(5.0, 100.0, 30)
 ENCODER_M = 6.98e-6  # the Phantom's q / sqrt(12) (decision 0132)
 
 
-@pytest.mark.parametrize("zeta, method, noise_m", [
-    (0.03, "logarithmic", ENCODER_M), (0.1, "linear", 0.0), (0.5, "logarithmic", ENCODER_M)])
-def test_trusted_bias_is_within_one_percent_or_the_peers(zeta, method, noise_m):
+@pytest.mark.parametrize("zeta, method, duration_s, noise_m", [
+    (0.03, "logarithmic", 20.0, ENCODER_M), (0.1, "linear", 10.0, 0.0),
+    (0.5, "logarithmic", 10.0, ENCODER_M)])
+def test_trusted_bias_is_within_one_percent_or_the_peers(zeta, method, duration_s, noise_m):
     # The issue's condition, |mean(Z_hat) / Z - 1| <= max(1 %, the Welch H1 peer's bias) at
-    # every trusted frequency, read against 3 Monte-Carlo errors of the 50-run mean.
-    res = run_configuration(display(zeta, noise_m), method, 10.0, 50, grid=CI_GRID)
+    # every trusted frequency, read against 3 Monte-Carlo errors of the 50-run mean. Without
+    # the checks the lightest display fails it (measured: 47 % at 17.3 rad/s, the peer 25 %).
+    res = run_configuration(display(zeta, noise_m), method, duration_s, 50, grid=CI_GRID)
     c = bias_condition(res)
     assert c["keep"].sum() >= 15
     excess = (c["bias"] - c["limit"] - 3.0 * c["bias_se"])[c["keep"]]

@@ -8,21 +8,26 @@ closed-loop damping ratio of 0.1 and by a third at 0.03 on a 60 s chirp -- while
 test of :mod:`hapfid._sweep` sees no significant change. Two checks, each against an
 estimate whose own error is known:
 
-Narrower windows (the intersection of confidence intervals, a Lepski rule)
+Narrower windows (a Lepski rule)
     The same local model over half the window, a quarter, ... (``NARROW_SHARE``, down to
     ``MIN_HALF_BINS`` and while the force and the transient stay apart,
     ``MAX_INFLATION``). An approximation bias shrinks with the window, noise grows; where
     two windows are both unbiased they differ by noise whose variance is at most the
     narrower one's (a Hausman test: the wider is the more efficient). The estimate kept is
-    that of the widest window that agrees with every narrower one within ``CHI2_95`` of
-    that noise (plus the narrower one's own significant degree change). A capture whose
-    model holds keeps its window; near a sharp resonance a narrower one is taken.
+    that of the widest window that agrees with every narrower one within that noise (plus
+    the narrower one's own significant degree change), at a family-wise false-alarm rate
+    of ``FALSE_ALARM`` over the windows compared. Where no window at most ``NARROW_SHARE``
+    of the kept one's confirms it, the change from its wider neighbour, the bias it can
+    detect, goes into its band (``approx``). A capture whose model holds keeps its window;
+    near a sharp resonance a narrower one is taken.
 The segment-averaged estimate
     Welch's H1 on the same capture, with its stated noise, its taper-lag bound (decision
     0130) and its resolution bias. Where the local estimate lies outside that band widened
     by its own, the model has failed at a scale even the narrowest window cannot see (it
-    spans the resonance): the local estimate is not used there and the segment-averaged
-    one stays (``rejected``), as where the force does not excite the whole window.
+    spans the resonance); where its own stated error (noise and detected bias) exceeds the
+    segment-averaged one's, it has nothing to add. In both cases the local estimate is not
+    used and the segment-averaged one stays (``rejected``), as where the force does not
+    excite the whole window.
 """
 
 from __future__ import annotations

@@ -54,7 +54,7 @@ def check_local_polynomial(
     sweep: dict[str, Any], F: np.ndarray, M: np.ndarray, dw: float, omega: np.ndarray,
     welch: dict[str, np.ndarray],
 ) -> dict[str, Any]:
-    """Narrow the window where the local model is biased; reject it where Welch disagrees.
+    """Narrow the window where the local model is biased; reject it where Welch does better.
 
     Parameters
     ----------
@@ -75,8 +75,9 @@ def check_local_polynomial(
     -------
     dict
         ``sweep`` with, where a narrower window was taken, that window's estimate and
-        ``half_bins``; ``valid`` cleared where the segment-averaged check fails; and per
-        frequency ``rejected`` (it failed).
+        ``half_bins``; ``valid`` cleared where it disagrees with the segment-averaged estimate
+        beyond both bands or states more error than it; and per frequency ``rejected`` (so
+        cleared).
     """
     for i in np.flatnonzero(sweep["valid"]):
         fits = _nested_windows(F, M, omega[i] / dw, int(sweep["half_bins"][i]),

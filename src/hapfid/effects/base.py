@@ -238,6 +238,27 @@ class Effect:
         """
         return np.ones(1), np.ones(1)
 
+    def coefficients_mp(self, sample_period_s: float, mp: Any) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`coefficients` in extended precision: object arrays of ``mp.mpf``.
+
+        The stability verdict near the unit circle (:mod:`hapfid.theory.stability`, decision
+        0150) builds the loop polynomial from these at ``mp``'s working precision. This
+        default converts :meth:`coefficients` exactly, which is right only where those are
+        exact in double (ones, zeros, a delay's ``z^-k``); an effect whose coefficients are
+        rounded (a ``1 / T``, an ``exp``) overrides it.
+
+        Parameters
+        ----------
+        sample_period_s : float
+            The scene's sample period T in s.
+        mp : mpmath context
+            The context (``mpmath.mp``) at the working precision.
+
+        """
+        num, den = self.coefficients(sample_period_s)
+        return (np.array([mp.mpf(float(c)) for c in num], dtype=object),
+                np.array([mp.mpf(float(c)) for c in den], dtype=object))
+
     def disturbance(self, ctx: SimContext) -> np.ndarray | None:
         """Linear path: a sequence added to the stage signal (one value per sample), or None.
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -37,6 +37,11 @@ class Sampling(Effect):
     def coefficients(self, sample_period_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Backward difference ``(1 - z^-1) / T`` on the sampled position."""
         return np.array([1.0, -1.0]) / sample_period_s, np.ones(1)
+
+    def coefficients_mp(self, sample_period_s: float, mp: Any) -> tuple[np.ndarray, np.ndarray]:
+        """The backward difference with ``1 / T`` at ``mp``'s precision."""
+        inv = 1 / mp.mpf(sample_period_s)
+        return np.array([inv, -inv], dtype=object), np.array([mp.mpf(1)], dtype=object)
 
     def stepper(self, ctx: SimContext) -> Callable[[float], float]:
         """Backward difference of successive samples; the display starts at rest."""

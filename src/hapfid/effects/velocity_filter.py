@@ -78,6 +78,13 @@ class VelocityFilter(Effect):
         a = math.exp(-self.cutoff_rad_s * sample_period_s)
         return np.array([1.0 - a]), np.array([1.0, -a])
 
+    def coefficients_mp(self, sample_period_s: float, mp: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 23 at ``mp``'s precision (``1 - a`` as ``-expm1(-w0 T)``: no cancellation)."""
+        x = mp.mpf(self.cutoff_rad_s) * mp.mpf(sample_period_s)
+        one_minus_a = -mp.expm1(-x)
+        return (np.array([one_minus_a], dtype=object),
+                np.array([mp.mpf(1), one_minus_a - 1], dtype=object))
+
     def stepper(self, ctx: SimContext) -> Callable[[float], float]:
         """``y_k = a y_{k-1} + (1 - a) u_k``, starting from rest."""
         a = math.exp(-self.cutoff_rad_s * ctx.sample_period_s)

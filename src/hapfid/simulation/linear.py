@@ -14,28 +14,70 @@ and sparse (a delay of ``k`` samples is ``k`` zeros), so no root is ever compute
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from ..effects import Effect
 from .plant import Plant
 
-__all__ = ["LoopPolynomials", "run_linear"]
+__all__ = ["LoopPolynomials", "loop_polynomials", "run_linear"]
 
 
 def _add(p: np.ndarray, q: np.ndarray) -> np.ndarray:
-    out = np.zeros(max(p.size, q.size))
+    out = np.zeros(max(p.size, q.size), dtype=np.result_type(p, q))
     out[: p.size] += p
     out[: q.size] += q
     return out
 
 
-def _product(effects: Sequence[Effect], T: float) -> tuple[np.ndarray, np.ndarray]:
+def _product(effects: Sequence[Effect], T: float, mp: Any = None
+             ) -> tuple[np.ndarray, np.ndarray]:
     num, den = np.ones(1), np.ones(1)
     for e in effects:
-        n, d = e.coefficients(T)
+        n, d = e.coefficients(T) if mp is None else e.coefficients_mp(T, mp)
         num, den = np.convolve(num, n), np.convolve(den, d)
     return num, den
+
+
+def loop_polynomials(gn: np.ndarray, gd: np.ndarray, stages: dict[str, list[Effect]],
+                     K: float, B: float, T: float, mp: Any = None) -> dict[str, np.ndarray]:
+    """The loop's polynomials (in powers of ``z^-1``) from the device and the stages.
+
+    ``sn, sd`` (sensor), ``ln, ld`` (the loop law ``L``) and ``den = Gd Ld Sd + Gn Ln Sn``, not
+    normalized. With ``mp`` (an mpmath context) the effects give
+    :meth:`~hapfid.effects.Effect.coefficients_mp` and every array holds mpf at its precision
+    (the stability verdict near the unit circle); without it, floats.
+
+    Parameters
+    ----------
+    gn, gd : ndarray
+        The device, held force -> sampled position.
+    stages : dict of str to list of Effect
+        The scene's effects grouped by stage (:func:`hapfid.effects.by_stage`).
+    K, B : float
+        Virtual stiffness (N/m) and damping (N s/m).
+    T : float
+        Sample period in s.
+    mp : mpmath context, optional
+        Extended precision.
+
+    Returns
+    -------
+    dict of str to ndarray
+
+    """
+    sn, sd = _product(stages["sensor"], T, mp)
+    vn, vd = _product(stages["velocity"], T, mp)
+    fn, fd = _product(stages["feedback"], T, mp)
+    an, ad = _product(stages["actuator"], T, mp)
+    ln = np.convolve(np.convolve(an, fn), _add(K * vd, B * vn))
+    ld = np.convolve(np.convolve(ad, fd), vd)
+    den = _add(
+        np.convolve(np.convolve(gd, ld), sd),
+        np.convolve(np.convolve(gn, ln), sn),
+    )
+    return {"sn": sn, "sd": sd, "ln": ln, "ld": ld, "den": den}
 
 
 class LoopPolynomials:
@@ -60,16 +102,10 @@ class LoopPolynomials:
     def __init__(self, plant: Plant, K: float, B: float, stages: dict[str, list[Effect]]):
         T = plant.sample_period_s
         self.gn, self.gd = plant.transfer()
-        self.sn, self.sd = _product(stages["sensor"], T)
-        vn, vd = _product(stages["velocity"], T)
-        fn, fd = _product(stages["feedback"], T)
-        an, ad = _product(stages["actuator"], T)
-        self.ln = np.convolve(np.convolve(an, fn), _add(K * vd, B * vn))
-        self.ld = np.convolve(np.convolve(ad, fd), vd)
-        den = _add(
-            np.convolve(np.convolve(self.gd, self.ld), self.sd),
-            np.convolve(np.convolve(self.gn, self.ln), self.sn),
-        )
+        parts = loop_polynomials(self.gn, self.gd, stages, K, B, T)
+        self.sn, self.sd = parts["sn"], parts["sd"]
+        self.ln, self.ld = parts["ln"], parts["ld"]
+        den = parts["den"]
         self.den = den / den[0]
         self.num_f = np.convolve(np.convolve(self.gn, self.ld), self.sd) / den[0]
         self.num_d = -np.convolve(np.convolve(self.gn, self.ln), self.sd) / den[0]

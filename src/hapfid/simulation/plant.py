@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
-__all__ = ["Plant", "zoh_step"]
+__all__ = ["Plant", "zoh_step", "zoh_transfer_mp"]
 
 
 @dataclass(frozen=True)
@@ -81,6 +81,55 @@ class Plant:
         num = np.array([0.0, bd[0], a[0, 1] * bd[1] - a[1, 1] * bd[0]])
         den = np.array([1.0, -(a[0, 0] + a[1, 1]), a[0, 0] * a[1, 1] - a[0, 1] * a[1, 0]])
         return num, den
+
+
+def _phi(x, order: int, mp):
+    """``phi_order(-x) = sum_k (-x)^k / (k + order)!`` at ``mp``'s precision (x >= 0)."""
+    if x > 1:  # closed forms: no harmful cancellation for x > 1
+        e = mp.exp(-x)
+        return (1 - e) / x if order == 1 else (e - 1 + x) / (x * x)
+    term = mp.mpf(1) / mp.factorial(order)
+    total, k = term, 0
+    eps = mp.mpf(2) ** (-mp.prec - 8)
+    while abs(term) > eps * abs(total):
+        k += 1
+        term = term * (-x) / (k + order)
+        total += term
+    return total
+
+
+def zoh_transfer_mp(mass_kg: float, damping_Ns_per_m: float, sample_period_s: float,
+                    mp) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`Plant.transfer` in closed form at ``mp``'s precision (object arrays of mpf).
+
+    With ``x = b T / m``, ``p = exp(-x)`` and ``phi_1, phi_2`` the exponential's divided
+    differences at ``-x`` (series below ``x = 1``, so ``1 - p`` and the held position keep
+    their relative accuracy as ``T -> 0``): ``den = 1 - (1 + p) z^-1 + p z^-2`` and
+    ``num = (T^2 / m) (phi_2 z^-1 + (phi_1^2 - p phi_2) z^-2)``; ``b = 0`` gives the double
+    integrator ``(T^2 / 2m) (z^-1 + z^-2)``. The stability verdict near the unit circle uses it
+    (decision 0150); a test holds it to :meth:`Plant.from_device`'s matrix exponential.
+
+    Parameters
+    ----------
+    mass_kg, damping_Ns_per_m, sample_period_s : float
+        The device and the sample period, as for :meth:`Plant.from_device`.
+    mp : mpmath context
+        The context (``mpmath.mp``) at the working precision.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        ``(num, den)`` in powers of ``z^-1``.
+
+    """
+    m, b, T = mp.mpf(mass_kg), mp.mpf(damping_Ns_per_m), mp.mpf(sample_period_s)
+    x = b * T / m
+    phi1, phi2 = _phi(x, 1, mp), _phi(x, 2, mp)
+    p = 1 - x * phi1
+    scale = T * T / m
+    num = np.array([mp.mpf(0), scale * phi2, scale * (phi1 * phi1 - p * phi2)], dtype=object)
+    den = np.array([mp.mpf(1), -(1 + p), p], dtype=object)
+    return num, den
 
 
 def zoh_step(x: float, v: float, force: float, p: np.ndarray, s: np.ndarray) -> tuple:

@@ -48,6 +48,7 @@ import numpy as np
 from ..effects import Delay, Sampling, VelocityFilter
 from ..exceptions import SceneError
 from ..scene import Scene
+from . import _certified as _cert
 
 __all__ = [
     "OracleVerdict",
@@ -64,6 +65,9 @@ __all__ = [
 
 _BISECT_STEPS = 40
 _GRID_MAX_SAMPLES = 200  # default cap of the grid form of largest_delay_s
+_MAX_DELAY_SAMPLES = 512  # the longest delay (samples) largest_delay_s searches by default
+#: Extended-precision work (sum of squared degrees) one margin search may spend (decision 0151).
+_SEARCH_BUDGET = 2.0e5
 
 
 # --- the loop polynomial ---------------------------------------------------------------------
@@ -127,51 +131,136 @@ def _plant(cls: type, m: float, b: float, T: float) -> Any:
 
 
 def _roots(den: np.ndarray, deflate: np.ndarray) -> np.ndarray:
-    """Roots in ``z`` of a batch of polynomials in ``z^-1`` (rows, leading 1).
+    """Double-precision roots in ``z`` of rows in powers of ``z^-1`` (no bound; tests' peer).
 
     Rows flagged by ``deflate`` are first divided by ``(1 - z^-1)`` (the damper's drift mode).
     """
     den = np.atleast_2d(np.asarray(den, dtype=float))
-    if np.any(deflate):
-        quotient = np.cumsum(den, axis=1)[:, :-1]
-        quotient = np.pad(quotient, ((0, 0), (0, 1)))
-        den = np.where(np.asarray(deflate)[:, None], quotient, den)
-    # Trailing columns that are zero in every row are roots at z = 0: drop them.
-    nonzero = np.flatnonzero(np.any(den != 0.0, axis=0))
-    den = den[:, : nonzero[-1] + 1] if nonzero.size else den[:, :1]
-    degree = den.shape[1] - 1
-    if degree == 0:
-        return np.zeros((den.shape[0], 0), dtype=complex)
-    companion = np.zeros((den.shape[0], degree, degree))
-    companion[:, 0, :] = -den[:, 1:] / den[:, :1]
-    if degree > 1:
-        companion[:, np.arange(1, degree), np.arange(degree - 1)] = 1.0
-    return np.linalg.eigvals(companion)
+    den, _ = _cert.trim(*_cert.deflate(den, np.abs(den), np.asarray(deflate)))
+    return _cert.companion_roots(den)
 
 
-def _schur_stable(den: np.ndarray, deflate: np.ndarray) -> np.ndarray:
-    """Whether every root of each row (a polynomial in ``z^-1``, leading 1) is in ``|z| < 1``.
+class _Loop:
+    """One loop family (the scene with its changes): ``den = P0 + K PK + B PB`` for any K, B.
 
-    The Schur-Cohn (Jury) step-down test: with ``k = a_n / a_0`` the polynomial is stable iff
-    ``|k| < 1`` and the polynomial ``(a_i - k a_{n-i}) / (1 - k^2)`` of degree ``n - 1`` is.
-    O(n^2) per row and vectorized over rows: the verdict without the roots, for grids.
+    The double rows are the simulator's own polynomials (:func:`_affine_den`); the extended
+    precision ones are rebuilt from the scene's parameters at each precision asked
+    (:func:`~hapfid.simulation.linear.loop_polynomials` with ``mp``), the three parts each
+    computed directly (not as differences), so none loses its small terms.
     """
-    a = np.atleast_2d(np.asarray(den, dtype=float)).copy()
-    if np.any(deflate):
-        quotient = np.pad(np.cumsum(a, axis=1)[:, :-1], ((0, 0), (0, 1)))
-        a = np.where(np.asarray(deflate)[:, None], quotient, a)
-    ok = np.ones(a.shape[0], dtype=bool)
-    for n in range(a.shape[1] - 1, 0, -1):
-        k = a[:, n] / a[:, 0]
-        ok &= np.abs(k) < 1.0
-        with np.errstate(divide="ignore", invalid="ignore"):
-            a = (a[:, :n] - k[:, None] * a[:, n:0:-1]) / (1.0 - k * k)[:, None]
-        a[~ok] = 1.0  # finished rows: keep the arithmetic finite
-    return ok
+
+    def __init__(self, scene: Scene, **changes: Any):
+        self.scene, self.changes = scene, changes
+        self.P0, self.PK, self.PB = _affine_den(scene, **changes)
+        self._exact: dict[int, tuple[list, list, list]] = {}
+
+    def double(self, K: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        den = self.P0[None, :] + K[:, None] * self.PK[None, :] + B[:, None] * self.PB[None, :]
+        mag = (np.abs(self.P0)[None, :] + np.abs(K)[:, None] * np.abs(self.PK)[None, :]
+               + np.abs(B)[:, None] * np.abs(self.PB)[None, :])
+        return den, mag
+
+    def exact(self, prec: int) -> tuple[list, list, list]:
+        if prec not in self._exact:
+            from ..simulation.linear import loop_polynomials
+            from ..simulation.plant import zoh_transfer_mp
+
+            mp = _cert._mp()
+            T, stages = _stages(self.scene, **self.changes)
+            gn, gd = zoh_transfer_mp(self.scene.m, self.scene.b, T, mp)
+            zero = gd * 0
+            parts = [loop_polynomials(gn, g, stages, K, B, T, mp)["den"]
+                     for g, K, B in ((gd, 0.0, 0.0), (zero, 1.0, 0.0), (zero, 0.0, 1.0))]
+            n = max(p.size for p in parts)
+            lead = parts[0][0]
+            self._exact[prec] = tuple(
+                [x / lead for x in p] + [mp.mpf(0)] * (n - p.size) for p in parts)
+        return self._exact[prec]
+
+    def builder(self, K: float, B: float, deflate: bool) -> Callable[[int], tuple[list, list]]:
+        def build(prec: int) -> tuple[list, list]:
+            mp = _cert._mp()
+            P0, PK, PB = self.exact(prec)
+            Km, Bm = mp.mpf(float(K)), mp.mpf(float(B))
+            c = [p + Km * k + Bm * b for p, k, b in zip(P0, PK, PB, strict=True)]
+            mag = [abs(p) + abs(Km) * abs(k) + abs(Bm) * abs(b)
+                   for p, k, b in zip(P0, PK, PB, strict=True)]
+            if deflate:
+                c, mag = list(np.cumsum(np.array(c, dtype=object)))[:-1], \
+                    list(np.cumsum(np.array(mag, dtype=object)))[:-1]
+            while len(c) > 1 and c[-1] == 0:
+                c.pop()
+                mag.pop()
+            return c, mag
+
+        return build
+
+
+def _certified_roots(loop: _Loop, K: np.ndarray, B: np.ndarray
+                     ) -> tuple[np.ndarray, list[np.ndarray], np.ndarray, np.ndarray]:
+    """Verdict codes, roots, ``max |z|`` and ``max |z| - 1`` of rows ``(K, B)`` of ``loop``.
+
+    Double-precision roots where their bound decides the row; the rest in extended precision
+    (:mod:`hapfid.theory._certified`).
+    """
+    K = np.asarray(K, dtype=float)
+    B = np.asarray(B, dtype=float)
+    den, mag = loop.double(K, B)
+    den, mag = _cert.trim(*_cert.deflate(den, mag, K == 0))
+    roots = _cert.companion_roots(den)
+    codes = _cert.root_codes(den, mag, roots)
+    top = np.abs(roots).max(axis=1, initial=0.0)
+    gap = top - 1.0
+    out = [roots[i] for i in range(roots.shape[0])]
+    for i in np.flatnonzero(codes == _cert.UNDECIDED):
+        code, z, modulus, distance = _cert.precise(loop.builder(K[i], B[i], K[i] == 0))
+        codes[i], out[i] = code, z
+        if distance is not None:
+            top[i], gap[i] = modulus, distance
+    return codes, out, top, gap
+
+
+def _stable_batch(loops: list[_Loop], K: float, B: float,
+                  budget: _cert.Budget | None = None, precise: bool = True) -> np.ndarray:
+    """Verdict codes, one loop (one row) each: Schur-Cohn with its bound, then the rest precise.
+
+    The margin searches' verdicts (O(n^2) per polynomial, no roots). With ``precise=False``
+    the double-precision codes alone (UNDECIDED where their bound leaves doubt).
+    """
+    Ks, Bs = np.array([float(K)]), np.array([float(B)])
+    drift = np.array([K == 0])
+    # each row deflated before padding (a padded row's cumulative sum is not zero)
+    rows = [_cert.deflate(*loop.double(Ks, Bs), drift) for loop in loops]
+    n = max(d.shape[1] for d, _ in rows)
+    den = np.concatenate([np.pad(d, ((0, 0), (0, n - d.shape[1]))) for d, _ in rows])
+    mag = np.concatenate([np.pad(m, ((0, 0), (0, n - m.shape[1]))) for _, m in rows])
+    codes = _cert.schur_codes(den, mag)
+    for i in np.flatnonzero(codes == _cert.UNDECIDED):
+        # the step-down's running bound is pessimistic at high degree: the roots' own bound
+        row, row_mag = _cert.trim(den[i:i + 1], mag[i:i + 1])
+        codes[i] = _cert.root_codes(row, row_mag, _cert.companion_roots(row))[0]
+        if codes[i] == _cert.UNDECIDED and precise:
+            codes[i] = _cert.precise_code(loops[i].builder(K, B, K == 0), budget)
+    return codes
+
+
+def _scene_loop(scene: Scene) -> _Loop:
+    _require_sampled(scene)
+    return _Loop(scene)
+
+
+def _grid(scene: Scene, K: Any, B: Any) -> tuple[np.ndarray, np.ndarray, tuple[int, ...]]:
+    K = np.asarray(scene.K if K is None else K, dtype=float)
+    B = np.asarray(scene.B if B is None else B, dtype=float)
+    K, B = np.broadcast_arrays(K, B)
+    return K.ravel(), B.ravel(), K.shape
 
 
 def closed_loop_poles(scene: Scene) -> np.ndarray:
     """Closed-loop poles (in ``z``) of the scene's sampled display, largest modulus first.
+
+    Double-precision eigenvalues where their rounding bound leaves no doubt about the verdict,
+    otherwise the roots recomputed in extended precision (decision 0150).
 
     Parameters
     ----------
@@ -185,10 +274,9 @@ def closed_loop_poles(scene: Scene) -> np.ndarray:
         ``z = 1`` when ``K = 0``, see the module docstring), sorted by decreasing modulus.
 
     """
-    _require_sampled(scene)
-    P0, PK, PB = _affine_den(scene)
-    den = P0 + scene.K * PK + scene.B * PB
-    poles = _roots(den[None, :], np.array([scene.K == 0]))[0]
+    _, roots, _, _ = _certified_roots(_scene_loop(scene), np.array([scene.K]),
+                                      np.array([scene.B]))
+    poles = roots[0]
     return poles[np.argsort(-np.abs(poles), kind="stable")]
 
 
@@ -205,24 +293,52 @@ def max_pole_modulus(
         The display (device, sampling, delay, filter, other linear stages).
     stiffness_N_per_m, damping_Ns_per_m : array_like, optional
         Virtual stiffness and damping replacing the scene's (broadcast together; default the
-        scene's own). A 100 x 100 grid costs one batched eigenvalue call (milliseconds).
+        scene's own). A 100 x 100 grid costs one batched eigenvalue call (milliseconds); a
+        point whose poles lie too near the unit circle for double precision to tell is
+        recomputed in extended precision (decision 0150).
 
     Returns
     -------
     float or ndarray
-        ``max |z_i|``; the display is stable iff it is < 1. A float when both are scalars.
+        ``max |z_i|`` (rounded to double: :func:`stability_verdict` is the verdict, also where
+        ``|z|`` rounds to 1). A float when both are scalars.
 
     """
-    _require_sampled(scene)
-    K = np.asarray(scene.K if stiffness_N_per_m is None else stiffness_N_per_m, dtype=float)
-    B = np.asarray(scene.B if damping_Ns_per_m is None else damping_Ns_per_m, dtype=float)
-    K, B = np.broadcast_arrays(K, B)
-    P0, PK, PB = _affine_den(scene)
-    flatK, flatB = K.ravel(), B.ravel()
-    den = P0[None, :] + flatK[:, None] * PK[None, :] + flatB[:, None] * PB[None, :]
-    roots = _roots(den, flatK == 0)
-    out = np.abs(roots).max(axis=1, initial=0.0).reshape(K.shape)
+    K, B, shape = _grid(scene, stiffness_N_per_m, damping_Ns_per_m)
+    _, _, top, _ = _certified_roots(_scene_loop(scene), K, B)
+    out = top.reshape(shape)
     return float(out) if out.ndim == 0 else out
+
+
+def stability_verdict(
+    scene: Scene,
+    stiffness_N_per_m: np.ndarray | float | None = None,
+    damping_Ns_per_m: np.ndarray | float | None = None,
+) -> str | np.ndarray:
+    """``"stable"``, ``"unstable"`` or ``"undecided"``; vectorized over the virtual K and B.
+
+    Stable: every closed-loop pole is proved inside ``|z| < 1``; unstable: one is proved on or
+    outside it; undecided: a pole lies within the rounding bound of the circle even in 768-bit
+    arithmetic (a marginal display, e.g. a free mass without damping). The proof is a double
+    precision bound where that suffices, extended precision (Smith's theorem) otherwise
+    (decision 0150).
+
+    Parameters
+    ----------
+    scene : Scene
+        The display.
+    stiffness_N_per_m, damping_Ns_per_m : array_like, optional
+        As in :func:`max_pole_modulus`.
+
+    Returns
+    -------
+    str or ndarray of str
+
+    """
+    K, B, shape = _grid(scene, stiffness_N_per_m, damping_Ns_per_m)
+    codes, _, _, _ = _certified_roots(_scene_loop(scene), K, B)
+    names = np.array([_cert.NAMES[int(c)] for c in codes], dtype=object).reshape(shape)
+    return str(names) if names.ndim == 0 else names
 
 
 def is_stable(
@@ -230,7 +346,7 @@ def is_stable(
     stiffness_N_per_m: np.ndarray | float | None = None,
     damping_Ns_per_m: np.ndarray | float | None = None,
 ) -> bool | np.ndarray:
-    """Whether the sampled display is stable (every closed-loop pole inside ``|z| < 1``).
+    """Whether the sampled display is proved stable (every closed-loop pole in ``|z| < 1``).
 
     Parameters
     ----------
@@ -242,22 +358,23 @@ def is_stable(
     Returns
     -------
     bool or ndarray of bool
+        True where :func:`stability_verdict` is ``"stable"``; False where it is unstable or
+        undecided (a :class:`~hapfid.exceptions.StabilityWarning` names the undecided).
 
     """
-    rho = max_pole_modulus(scene, stiffness_N_per_m, damping_Ns_per_m)
-    return bool(rho < 1.0) if np.ndim(rho) == 0 else rho < 1.0
+    verdict = stability_verdict(scene, stiffness_N_per_m, damping_Ns_per_m)
+    undecided = np.asarray(verdict == "undecided")
+    if undecided.any():
+        import warnings
 
+        from ..exceptions import StabilityWarning
 
-def _stable_batch(dens: list[np.ndarray], K: float) -> np.ndarray:
-    # Verdicts only (the margin searches): the Schur-Cohn test, O(n^2), not the roots.
-    n = max(d.size for d in dens)
-    den = np.stack([np.pad(d, (0, n - d.size)) for d in dens])
-    return _schur_stable(den, np.full(len(dens), K == 0))
-
-
-def _den(scene: Scene, **changes: Any) -> np.ndarray:
-    P0, PK, PB = _affine_den(scene, **changes)
-    return P0 + scene.K * PK + scene.B * PB
+        warnings.warn(
+            f"{scene.source}: {int(undecided.sum())} stability verdict(s) undecided: a pole lies "
+            "on the unit circle within 768-bit rounding (reported as not stable)",
+            StabilityWarning, stacklevel=2)
+    stable = np.asarray(verdict == "stable")
+    return bool(stable) if stable.ndim == 0 else stable
 
 
 # --- the continuous oracle -----------------------------------------------------------------
@@ -303,16 +420,23 @@ def continuous_oracle(scene: Scene) -> OracleVerdict:
 
 
 # --- margins ---------------------------------------------------------------------------------
+def _budget() -> _cert.Budget:
+    return _cert.Budget(_SEARCH_BUDGET)
+
+
 def _stable_interval(stable_at: Callable[[np.ndarray], np.ndarray], grid: np.ndarray,
                      anchor: float, toward: str) -> tuple[float, float] | None:
     """The stable interval of a parameter that contains ``anchor`` (edges bisected).
 
-    If the anchor itself is unstable, the nearest stable interval in the direction ``toward``
-    (``"up"`` or ``"down"``) is taken; ``None`` when there is none on ``grid`` (increasing,
-    positive). An edge at the end of the grid is that end.
+    ``stable_at`` gives verdict codes. If the anchor itself is not proved stable, the nearest
+    stable interval in the direction ``toward`` (``"up"`` or ``"down"``) is taken; ``None``
+    when there is none on ``grid`` (increasing, positive). An edge at the end of the grid is
+    that end. An edge is bisected until the verdict there is undecided (the edge is then known
+    as well as the arithmetic allows) or for :data:`_BISECT_STEPS` steps; the value returned is
+    proved stable.
     """
     grid = np.unique(np.r_[grid, anchor])
-    ok = stable_at(grid)
+    ok = stable_at(grid) == _cert.STABLE
     i = int(np.searchsorted(grid, anchor))
     step = 1 if toward == "up" else -1
     while 0 <= i < grid.size and not ok[i]:
@@ -328,15 +452,111 @@ def _stable_interval(stable_at: Callable[[np.ndarray], np.ndarray], grid: np.nda
     def bisect(good: float, bad: float) -> float:
         for _ in range(_BISECT_STEPS):
             mid = math.sqrt(good * bad)
-            if stable_at(np.array([mid]))[0]:
-                good = mid
-            else:
-                bad = mid
+            if mid in (good, bad):
+                break
+            code = stable_at(np.array([mid]))[0]
+            if code == _cert.UNDECIDED:
+                break
+            good, bad = (mid, bad) if code == _cert.STABLE else (good, mid)
         return float(good)
 
     low = float(grid[0]) if lo == 0 else bisect(grid[lo], grid[lo - 1])
     high = float(grid[-1]) if hi == grid.size - 1 else bisect(grid[hi], grid[hi + 1])
     return low, high
+
+
+def _delay_value(k: int, T: float) -> float:
+    """``k T`` to 15 significant digits (18 x 0.5 ms is 0.009 s, not 0.009000000000000001)."""
+    return float(f"{k * T:.15g}")
+
+
+@dataclass(frozen=True)
+class DelaySearch:
+    """What :func:`largest_delay_s` found: the samples and why the search stopped.
+
+    Attributes
+    ----------
+    samples : int or None
+        The largest ``k`` such that every delay of ``0..k`` samples is proved stable; None
+        when even no delay is not.
+    seconds : float or None
+        ``k T`` rounded to 15 significant digits.
+    stopped : str
+        ``"edge"`` (``k + 1`` samples is proved unstable), ``"capped"`` (stable up to the
+        longest delay searched: a lower bound) or ``"undecided"`` (the verdict at ``k + 1``
+        could not be decided within the search's extended-precision budget: a lower bound).
+
+    """
+
+    samples: int | None
+    seconds: float | None
+    stopped: str
+
+
+def delay_search(scene: Scene, max_samples: int | None = None) -> DelaySearch:
+    """:func:`largest_delay_s` with the samples and the reason the search stopped.
+
+    Parameters
+    ----------
+    scene : Scene
+        The display.
+    max_samples : int, optional
+        As in :func:`largest_delay_s`.
+
+    Returns
+    -------
+    DelaySearch
+
+    """
+    _require_sampled(scene)
+    T = scene.sample_period_s
+    if max_samples is None:
+        max_samples = _default_max_samples(scene)
+    budget = _budget()
+    loops: dict[int, _Loop] = {}
+
+    def double(ks: list[int]) -> np.ndarray:
+        """Double-precision verdicts (Schur-Cohn with its bound; UNDECIDED where unsure)."""
+        return _stable_batch([loops.setdefault(k, _Loop(scene, delay_samples=k)) for k in ks],
+                             scene.K, scene.B, None, precise=False)
+
+    def proved(k: int, code: int) -> int:
+        if code != _cert.UNDECIDED:
+            return code
+        return _cert.precise_code(loops[k].builder(scene.K, scene.B, scene.K == 0), budget)
+
+    first = proved(0, double([0])[0])
+    if first != _cert.STABLE:
+        return DelaySearch(None, None, "edge" if first == _cert.UNSTABLE else "undecided")
+    # Bracket the edge with the double verdicts (doubling, then bisection; an undecided one
+    # counts as not stable), then prove the run from zero delay: every k up to the bracket
+    # at once in double, the undecided ones in extended precision in increasing k, and on
+    # upward one k at a time while they prove stable (the verdict is the stable run from
+    # zero delay, not a bracketing guess; extended precision is spent from the small k up).
+    good, bad = 0, 1
+    while bad <= max_samples and double([bad])[0] == _cert.STABLE:
+        good, bad = bad, 2 * bad
+    bad = min(bad, max_samples + 1)
+    while bad - good > 1:
+        mid = (good + bad) // 2
+        good, bad = (mid, bad) if double([mid])[0] == _cert.STABLE else (good, mid)
+    codes = double(list(range(good + 1)))
+    run, code = -1, _cert.STABLE
+    for k in range(good + 1):
+        code = proved(k, codes[k])
+        if code != _cert.STABLE:
+            break
+        run = k
+    if code == _cert.STABLE:
+        while run < max_samples:
+            code = proved(run + 1, double([run + 1])[0])
+            if code != _cert.STABLE:
+                break
+            run += 1
+    good = run
+    stopped = ("capped" if code == _cert.STABLE
+               else "undecided" if code == _cert.UNDECIDED else "edge")
+    return DelaySearch(good, _delay_value(good, T), stopped)
 
 
 def largest_delay_s(
@@ -353,9 +573,12 @@ def largest_delay_s(
         The display; its own delay is replaced by ``k T``, ``k = 0, 1, ...``.
     max_samples : int, optional
         Largest ``k`` examined (default: four times the oracle's bound -- for a damper its
-        time constant ``m / B`` -- and at least 50); a display stable up to it reports it
-        (:class:`StabilityReport` flags that as ``largest_delay_capped``). The edge is found
-        by doubling and bisection, then every ``k`` below it is checked.
+        time constant ``m / B`` -- at least 50 and at most 512); a display stable up to it
+        reports it (:class:`StabilityReport` flags that as ``largest_delay_capped``). The
+        edge is found by doubling and bisection, then every ``k`` below it is checked.
+        Verdicts that need extended precision share a budget (decision 0151), so a tiny
+        sample period cannot make the search run for minutes; :func:`delay_search` says
+        whether the search ended at an unstable delay, at its cap or at an undecided verdict.
     stiffness_N_per_m, damping_Ns_per_m : array_like, optional
         Virtual K and B replacing the scene's, broadcast together (a grid for an atlas): the
         result is then an array, found by batched doubling and bisection on ``k`` per grid
@@ -366,75 +589,58 @@ def largest_delay_s(
     Returns
     -------
     float, None or ndarray
-        ``k T`` of the largest ``k`` such that every delay of ``0..k`` samples is stable
-        (the stable run from zero delay); ``None`` when even no delay is unstable (NaN in the
-        array form).
+        ``k T`` (to 15 significant digits) of the largest ``k`` such that every delay of
+        ``0..k`` samples is proved stable (the stable run from zero delay); ``None`` when
+        even no delay is (NaN in the array form).
 
     """
     _require_sampled(scene)
-    T = scene.sample_period_s
     if stiffness_N_per_m is not None or damping_Ns_per_m is not None:
         return _largest_delay_grid(scene, max_samples, stiffness_N_per_m, damping_Ns_per_m)
-    if max_samples is None:
-        max_samples = _default_max_samples(scene)
-
-    def stable_at(ks: list[int]) -> np.ndarray:
-        return _stable_batch([_den(scene, delay_samples=int(k)) for k in ks], scene.K)
-
-    if not stable_at([0])[0]:
-        return None
-    # Doubling to the first unstable k, bisection to the edge, then every k below the edge
-    # checked at once (the verdict is the stable run from zero delay, not a bracketing guess).
-    good, bad = 0, 1
-    while bad <= max_samples and stable_at([bad])[0]:
-        good, bad = bad, 2 * bad
-    if bad > max_samples:
-        bad = max_samples + 1
-        if stable_at([max_samples])[0]:
-            good = max_samples
-    while bad - good > 1:
-        mid = (good + bad) // 2
-        if stable_at([mid])[0]:
-            good = mid
-        else:
-            bad = mid
-    below = stable_at(list(range(good + 1)))
-    if not below.all():
-        good = int(np.flatnonzero(~below)[0]) - 1
-    return good * T
+    return delay_search(scene, max_samples).seconds
 
 
 def _default_max_samples(scene: Scene) -> int:
-    """Four times the oracle's delay bound (for a damper: its time constant m / B), >= 50."""
+    """Four times the oracle's delay bound (for a damper: its time constant m / B), >= 50.
+
+    At most :data:`_MAX_DELAY_SAMPLES` (a display stable that far is reported capped).
+    """
     T = scene.sample_period_s
     if scene.K > 0:
         bound = (scene.b + scene.B) / scene.K - T / 2
     else:
         bound = scene.m / scene.B if scene.B > 0 else 0.0
-    return max(50, int(4 * bound / T) + 2)
+    return min(_MAX_DELAY_SAMPLES, max(50, int(min(4 * bound / T, 1e9)) + 2))
 
 
 def _largest_delay_grid(scene: Scene, max_samples: int | None, K: Any, B: Any) -> np.ndarray:
     T = scene.sample_period_s
-    K = np.asarray(scene.K if K is None else K, dtype=float)
-    B = np.asarray(scene.B if B is None else B, dtype=float)
-    K, B = np.broadcast_arrays(K, B)
-    flatK, flatB = K.ravel(), B.ravel()
+    flatK, flatB, shape = _grid(scene, K, B)
     if max_samples is None:
         positive = flatK[flatK > 0]
         bound = float(np.max((scene.b + flatB[flatK > 0]) / positive)) if positive.size else 0.0
-        max_samples = min(_GRID_MAX_SAMPLES, max(50, int(4 * bound / T) + 2))
-    blocks = [_affine_den(scene, delay_samples=k) for k in range(max_samples + 1)]
+        max_samples = min(_GRID_MAX_SAMPLES, max(50, int(min(4 * bound / T, 1e9)) + 2))
+    loops: dict[int, _Loop] = {}
+    budget = _budget()
 
     def stable(idx: np.ndarray, ks: np.ndarray) -> np.ndarray:
         out = np.zeros(idx.size, dtype=bool)
         for k in np.unique(ks):
             sel = ks == k
-            P0, PK, PB = blocks[int(k)]
+            loop = loops.setdefault(int(k), _Loop(scene, delay_samples=int(k)))
             cells = idx[sel]
-            den = (P0[None, :] + flatK[cells, None] * PK[None, :]
-                   + flatB[cells, None] * PB[None, :])
-            out[sel] = _schur_stable(den, flatK[cells] == 0)
+            den, mag = loop.double(flatK[cells], flatB[cells])
+            den, mag = _cert.deflate(den, mag, flatK[cells] == 0)
+            codes = _cert.schur_codes(den, mag)
+            for j in np.flatnonzero(codes == _cert.UNDECIDED):
+                row, row_mag = _cert.trim(den[j:j + 1], mag[j:j + 1])
+                codes[j] = _cert.root_codes(row, row_mag, _cert.companion_roots(row))[0]
+                if codes[j] != _cert.UNDECIDED:
+                    continue
+                c = cells[j]
+                codes[j] = _cert.precise_code(
+                    loop.builder(flatK[c], flatB[c], flatK[c] == 0), budget)
+            out[sel] = codes == _cert.STABLE
         return out
 
     everything = np.arange(flatK.size)
@@ -460,7 +666,8 @@ def _largest_delay_grid(scene: Scene, max_samples: int | None, K: Any, B: Any) -
         good[idx[ok]] = mid[ok]
         bad[idx[~ok]] = mid[~ok]
         active = ok0 & (bad - good > 1)
-    return np.where(good >= 0, good * T, np.nan).reshape(K.shape)
+    values = np.array([_delay_value(int(g), T) if g >= 0 else np.nan for g in good])
+    return values.reshape(shape)
 
 
 def longest_sample_period_s(scene: Scene, factor: float = 1e3) -> float | None:
@@ -478,15 +685,18 @@ def longest_sample_period_s(scene: Scene, factor: float = 1e3) -> float | None:
     -------
     float or None
         The upper edge (s) of the stable interval of ``T`` containing the scene's ``T`` (or the
-        nearest stable one below it); ``None`` if none is found down to ``T / factor``.
+        nearest stable one below it), proved stable, bisected 40 times or until the next
+        period tried is undecided; ``None`` if none is found down to ``T / factor``.
 
     """
     _require_sampled(scene)
     T = scene.sample_period_s
     grid = np.geomspace(T / factor, T * factor, 121)
+    budget = _budget()
 
     def stable_at(periods: np.ndarray) -> np.ndarray:
-        return _stable_batch([_den(scene, sample_period_s=float(t)) for t in periods], scene.K)
+        loops = [_Loop(scene, sample_period_s=float(t)) for t in periods]
+        return _stable_batch(loops, scene.K, scene.B, budget)
 
     interval = _stable_interval(stable_at, grid, T, "down")
     return None if interval is None else interval[1]
@@ -506,9 +716,10 @@ def lowest_cutoff_rad_s(scene: Scene, factor: float = 1e4) -> float | None:
     -------
     float or None
         The lower edge (rad/s) of the stable interval of cut-offs containing the scene's own
-        (or, if the scene is unstable, the nearest stable one above it); ``0.0`` when the
-        display is stable at every cut-off searched (e.g. no virtual damper: ``B = 0``);
-        ``None`` when no cut-off in the range is stable.
+        (or, if the scene is unstable, the nearest stable one above it); ``0.0`` ("any") when
+        the display is stable at every cut-off searched -- always so for a stable display
+        without a virtual damper (``B = 0``: the filter acts on nothing); ``None`` when no
+        cut-off in the range is stable -- always so for an unstable display with ``B = 0``.
 
     """
     _require_sampled(scene)
@@ -516,12 +727,14 @@ def lowest_cutoff_rad_s(scene: Scene, factor: float = 1e4) -> float | None:
     w = scene.cutoff_rad_s if math.isfinite(scene.cutoff_rad_s) else math.pi / T
     top = max(w, 10 * math.pi / T)
     grid = np.geomspace(w / factor, top, 161)
+    budget = _budget()
 
     def stable_at(cutoffs: np.ndarray) -> np.ndarray:
-        return _stable_batch([_den(scene, cutoff_rad_s=float(c)) for c in cutoffs], scene.K)
+        loops = [_Loop(scene, cutoff_rad_s=float(c)) for c in cutoffs]
+        return _stable_batch(loops, scene.K, scene.B, budget)
 
     if scene.B == 0:
-        return 0.0 if stable_at(np.array([w]))[0] else None
+        return 0.0 if stable_at(np.array([w]))[0] == _cert.STABLE else None
     interval = _stable_interval(stable_at, grid, w, "up")
     if interval is None:
         return None

@@ -270,11 +270,13 @@ def margin_summary(scene: Scene, *, margins: bool = True) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``stable`` (bool: every variant stable) and ``max_pole_modulus`` (float: the largest
-        over the variants) at the top, then the fields of
-        :meth:`hapfid.theory.stability.StabilityReport.to_dict` of the scene itself (or of its
-        first variant) and, with variants, ``variants``: name (or label, for variants
-        without ids) -> that mapping.
+        A scene without variants: the fields of
+        :meth:`hapfid.theory.stability.StabilityReport.to_dict`. With variants: ``scene``,
+        ``stable`` (every variant proved stable), ``verdict`` (``"unstable"`` if one is,
+        else ``"undecided"`` if one is, else ``"stable"``), ``max_pole_modulus`` (the
+        largest over the variants) and ``variants``: name (or label, for variants without
+        ids) -> that variant's whole mapping (its poles beside its own margins). Both have
+        ``text``, the printed report.
 
     """
     from .theory.stability import stability_report
@@ -284,14 +286,19 @@ def margin_summary(scene: Scene, *, margins: bool = True) -> dict[str, Any]:
     unique = len(set(names)) == len(names)  # variants without ids share the scene's name
     reports = {(v.name if unique else label): stability_report(v, margins=margins)
                for label, v in pairs}
-    first = next(iter(reports.values()))
-    out = first.to_dict()
-    out["stable"] = all(r.stable for r in reports.values())
-    moduli = [r.max_pole_modulus for r in reports.values()]
-    out["max_pole_modulus"] = float(max(moduli)) if all(map(math.isfinite, moduli)) else math.nan
+    if len(reports) == 1:
+        out = next(iter(reports.values())).to_dict()
+    else:
+        verdicts = {r.verdict for r in reports.values()}
+        moduli = [r.max_pole_modulus for r in reports.values()]
+        out = {
+            "stable": all(r.stable for r in reports.values()),
+            "verdict": next(v for v in ("unstable", "undecided", "stable") if v in verdicts),
+            "max_pole_modulus": (float(max(moduli)) if all(map(math.isfinite, moduli))
+                                 else math.nan),
+            "variants": {name: r.to_dict() for name, r in reports.items()},
+        }
     out["scene"] = scene.name
-    if len(reports) > 1:
-        out["variants"] = {name: r.to_dict() for name, r in reports.items()}
     out["text"] = "\n".join(r.format() for r in reports.values())
     return out
 
@@ -356,20 +363,21 @@ def stability_warnings(scene: Scene) -> list[str]:
 
     from .theory import closed_loop_impedance
     from .theory.passivity import energy_generating_bands
-    from .theory.stability import continuous_oracle, max_pole_modulus
+    from .theory.stability import continuous_oracle, max_pole_modulus, stability_verdict
 
     lines = []
     for _, variant in scene.variants():
         oracle = continuous_oracle(variant)
         sampled = variant.has("sampling")
         if sampled:
-            rho = max_pole_modulus(variant)
-            if rho >= 1.0:
+            verdict = stability_verdict(variant)
+            if verdict != "stable":
+                rho = max_pole_modulus(variant)
                 lines.append(
-                    f"WARNING: {variant.name} is UNSTABLE: closed-loop pole |z| = {rho:.4f} >= 1 "
-                    f"(b + B - K tau = {oracle.margin_Ns_per_m:+.4g} N s/m); its captures "
-                    f"diverge. `hapfid margin {scene.source}` gives the delay, sample period "
-                    "and cut-off that keep it stable")
+                    f"WARNING: {variant.name} is {verdict.upper()}: closed-loop pole |z| = "
+                    f"{rho:.4f} (b + B - K tau = {oracle.margin_Ns_per_m:+.4g} N s/m); its "
+                    f"captures diverge. `hapfid margin {scene.source}` gives the delay, sample "
+                    "period and cut-off that keep it stable")
         elif not oracle.stable:
             lines.append(f"WARNING: {variant.name} is beyond K (T/2 + t_d) < b + B "
                          f"(margin {oracle.margin_Ns_per_m:+.4g} N s/m)")

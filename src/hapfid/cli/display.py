@@ -40,17 +40,18 @@ def _load(command: str, path: str):
 
 def _stability_note(scene) -> None:
     """One console line when a variant is unstable (exact poles) or not passive."""
-    from ..theory.stability import continuous_oracle, max_pole_modulus
+    from ..theory.stability import continuous_oracle, max_pole_modulus, stability_verdict
 
     for _, variant in scene.variants():
         if not variant.has("sampling"):
             continue
-        rho = max_pole_modulus(variant)
-        if rho >= 1.0:
+        verdict = stability_verdict(variant)
+        if verdict != "stable":
+            rho = max_pole_modulus(variant)
             margin = continuous_oracle(variant).margin_Ns_per_m
-            print(f"WARNING: {variant.name} is UNSTABLE: closed-loop pole |z| = {rho:.4f} >= 1 "
-                  f"(b + B - K tau = {margin:+.4g} N s/m); run `hapfid margin {scene.source}`",
-                  file=sys.stderr)
+            print(f"WARNING: {variant.name} is {verdict.upper()}: closed-loop pole |z| = "
+                  f"{rho:.4f} (b + B - K tau = {margin:+.4g} N s/m); run "
+                  f"`hapfid margin {scene.source}`", file=sys.stderr)
 
 
 @subcommand("theory", "Bode + effective-impedance figure of any scene file (PDF, PNG, provenance)")

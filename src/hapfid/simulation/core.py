@@ -41,16 +41,17 @@ def _warn_if_unstable(scene: Scene, n: int) -> None:
     import warnings
 
     from ..exceptions import StabilityWarning
-    from ..theory.stability import continuous_oracle, max_pole_modulus
+    from ..theory.stability import continuous_oracle, max_pole_modulus, stability_verdict
 
-    rho = max_pole_modulus(scene)
-    if rho < 1.0:
+    verdict = stability_verdict(scene)
+    if verdict == "stable":
         return
+    rho = max_pole_modulus(scene)
     oracle = continuous_oracle(scene)
     growth = n * math.log10(rho) if rho > 1.0 else 0.0
     warnings.warn(
-        f"{scene.source}: the sampled display is unstable (largest closed-loop pole |z| = "
-        f"{rho:.6g} >= 1): this capture diverges, growing by up to 10^{growth:.3g} over its "
+        f"{scene.source}: the sampled display is {verdict} (largest closed-loop pole |z| = "
+        f"{rho:.6g}): this capture diverges, growing by up to 10^{growth:.3g} over its "
         f"{n} samples (continuous oracle b + B - K (T/2 + t_d) = "
         f"{oracle.margin_Ns_per_m:+.4g} N s/m). Run `hapfid margin {scene.source}` for the "
         "delay, sample period and cut-off that keep it stable",

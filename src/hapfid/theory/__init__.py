@@ -14,18 +14,22 @@ from .effective import ORDERS, EffectiveImpedances, effective_impedances, unwrap
 from .impedance import closed_loop_impedance, impedance_function
 from .passivity import colgate_condition, energy_generating_bands, is_passive
 from .stability import (
+    DelaySearch,
     closed_loop_poles,
     continuous_oracle,
+    delay_search,
     is_stable,
     largest_delay_s,
     longest_sample_period_s,
     lowest_cutoff_rad_s,
     max_pole_modulus,
     stability_report,
+    stability_verdict,
 )
 
 __all__ = [
     "ORDERS",
+    "DelaySearch",
     "DiscreteLoop",
     "EffectiveImpedances",
     "PoleWarning",
@@ -33,12 +37,14 @@ __all__ = [
     "closed_loop_poles",
     "colgate_condition",
     "continuous_oracle",
+    "delay_search",
     "is_stable",
     "largest_delay_s",
     "longest_sample_period_s",
     "lowest_cutoff_rad_s",
     "max_pole_modulus",
     "stability_report",
+    "stability_verdict",
     "damper_low_frequency_mass",
     "damping_bandwidth",
     "discrete_loop",

@@ -150,30 +150,37 @@ def _mp():
     return mpmath.mp
 
 
-def _shift_starts(c: list, mp) -> np.ndarray:
-    """Starting roots from the delta-operator form: ``P(1 + Delta)`` in double, its roots."""
+def _starts(c: list, mp) -> np.ndarray:
+    """Starting roots: near ``z = 1`` from the delta-operator form, elsewhere from ``z``.
+
+    ``P(1 + Delta)`` (a Taylor shift at the working precision, rounded to double) keeps the
+    roots of a fast-sampled display apart where the powers of ``z`` collapse them onto 1; its
+    roots far from 1 are ill-conditioned there, so those come from the ``z`` form.
+    """
     n = len(c) - 1
     q = list(c)
     for i in range(n):  # Taylor shift by 1 (repeated synthetic division)
         for j in range(1, n - i + 1):
             q[j] += q[j - 1]
-    coeffs = np.array([complex(mp.mpf(x)) for x in q])  # descending powers of Delta
-    scale = np.abs(coeffs).max()
-    coeffs = coeffs / (scale if scale > 0 else 1.0)
-    nz = np.flatnonzero(coeffs != 0)
-    roots = np.zeros(n, dtype=complex) - 1.0  # Delta = -1: z = 0 for exact zero tails
-    if nz.size and nz[0] == 0:
-        tail = coeffs[: nz[-1] + 1]
-        inner = np.roots(tail) if tail.size > 1 else np.zeros(0, dtype=complex)
-        roots[: inner.size] = inner
-        roots[inner.size:] = 0.0  # roots at Delta = 0 (z = 1)
-    return 1.0 + roots
+
+    def roots(coeffs: list) -> np.ndarray:
+        x = np.array([complex(v) for v in coeffs])
+        x = x / np.abs(x).max()
+        nz = np.flatnonzero(x != 0)
+        inner = np.roots(x[: nz[-1] + 1]) if nz[-1] > 0 else np.zeros(0, dtype=complex)
+        return np.r_[inner, np.zeros(n - inner.size, dtype=complex)]  # exact zero tail
+
+    near = roots(q)
+    near = near[np.abs(near) < 0.1]
+    far = roots(c)
+    far = far[np.argsort(-np.abs(far - 1.0), kind="stable")][: n - near.size]
+    return np.r_[1.0 + near, far]
 
 
 Result = tuple[int, np.ndarray, float, float | None]
 
 
-def certify(c: list, mag: list, mp, steps: int = 80) -> Result:
+def certify(c: list, mag: list, mp, steps: int = 200) -> Result:
     """Roots of ``sum_j c_j z^(n-j)`` (mpf, at ``mp``'s precision) bounded by Smith's theorem.
 
     Returns the verdict (UNDECIDED if the disks straddle the circle), the roots (complex
@@ -183,7 +190,7 @@ def certify(c: list, mag: list, mp, steps: int = 80) -> Result:
     if n == 0:
         return STABLE, np.zeros(0, dtype=complex), 0.0, None
     lead = c[0]
-    starts = _shift_starts(c, mp)
+    starts = _starts(c, mp)
     z = [mp.mpc(complex(s)) for s in starts]
     # distinct starting points (Weierstrass steps need them)
     for i in range(n):

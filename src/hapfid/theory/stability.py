@@ -51,16 +51,19 @@ from ..scene import Scene
 from . import _certified as _cert
 
 __all__ = [
+    "DelaySearch",
     "OracleVerdict",
     "StabilityReport",
     "closed_loop_poles",
     "continuous_oracle",
+    "delay_search",
     "is_stable",
     "largest_delay_s",
     "longest_sample_period_s",
     "lowest_cutoff_rad_s",
     "max_pole_modulus",
     "stability_report",
+    "stability_verdict",
 ]
 
 _BISECT_STEPS = 40
@@ -274,10 +277,16 @@ def closed_loop_poles(scene: Scene) -> np.ndarray:
         ``z = 1`` when ``K = 0``, see the module docstring), sorted by decreasing modulus.
 
     """
-    _, roots, _, _ = _certified_roots(_scene_loop(scene), np.array([scene.K]),
-                                      np.array([scene.B]))
+    return _scene_poles(scene)[1]
+
+
+def _scene_poles(scene: Scene) -> tuple[str, np.ndarray, float, float]:
+    """The scene's verdict, poles (largest first), ``max |z|`` and ``max |z| - 1``."""
+    codes, roots, top, gap = _certified_roots(_scene_loop(scene), np.array([scene.K]),
+                                              np.array([scene.B]))
     poles = roots[0]
-    return poles[np.argsort(-np.abs(poles), kind="stable")]
+    poles = poles[np.argsort(-np.abs(poles), kind="stable")]
+    return _cert.NAMES[int(codes[0])], poles, float(top[0]), float(gap[0])
 
 
 def max_pole_modulus(
@@ -751,7 +760,8 @@ class StabilityReport:
     scene : str
         Scene name.
     stable : bool
-        Exact verdict for the sampled display (the continuous oracle's for an unsampled one).
+        The display is proved stable (the sampled loop's verdict; the continuous oracle's for
+        an unsampled scene).
     basis : str
         ``"exact sampled-data loop"`` or ``"continuous oracle (scene not sampled)"``.
     max_pole_modulus : float
@@ -776,6 +786,17 @@ class StabilityReport:
     largest_delay_capped : bool
         The display is stable up to the longest delay searched (``largest_delay_s`` is then
         a lower bound).
+    verdict : str
+        ``"stable"``, ``"unstable"`` or ``"undecided"`` (:func:`stability_verdict`; an
+        unsampled scene's is the oracle's).
+    max_pole_modulus_minus_one : float
+        ``max |z| - 1`` computed without cancellation (``-5.5e-09`` where ``|z|`` rounds to
+        0.9999999945; NaN for an unsampled scene).
+    largest_delay_samples : int or None
+        ``largest_delay_s`` in whole samples.
+    largest_delay_stopped : str
+        Why the delay search stopped (:class:`DelaySearch`): ``"edge"``, ``"capped"``,
+        ``"undecided"``, or ``""`` when not searched.
 
     """
 
@@ -793,14 +814,20 @@ class StabilityReport:
     warnings: list[str] = field(default_factory=list)
     B_is_zero: bool = False
     largest_delay_capped: bool = False
+    verdict: str = ""
+    max_pole_modulus_minus_one: float = float("nan")
+    largest_delay_samples: int | None = None
+    largest_delay_stopped: str = ""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping (complex poles as ``[re, im]``)."""
         return {
             "scene": self.scene,
             "stable": self.stable,
+            "verdict": self.verdict,
             "basis": self.basis,
             "max_pole_modulus": self.max_pole_modulus,
+            "max_pole_modulus_minus_one": self.max_pole_modulus_minus_one,
             "poles": [[float(p.real), float(p.imag)] for p in self.poles],
             "oracle": {
                 "condition": "K (T/2 + t_d) < b + B",
@@ -815,7 +842,9 @@ class StabilityReport:
                 "passive_on_grid": not self.energy_bands_rad_s,
             },
             "largest_delay_s": self.largest_delay_s,
+            "largest_delay_samples": self.largest_delay_samples,
             "largest_delay_capped": self.largest_delay_capped,
+            "largest_delay_stopped": self.largest_delay_stopped,
             "longest_sample_period_s": self.longest_sample_period_s,
             "lowest_cutoff_rad_s": self.lowest_cutoff_rad_s,
             "lowest_cutoff_hz": (None if self.lowest_cutoff_rad_s is None
@@ -827,12 +856,10 @@ class StabilityReport:
         """Human-readable summary (what ``hapfid margin`` prints)."""
         o = self.oracle
         c = self.colgate
-        lines = [
-            f"scene {self.scene}: {'STABLE' if self.stable else 'UNSTABLE'} ({self.basis})",
-        ]
+        lines = [f"scene {self.scene}: {self._verdict_word()} ({self.basis})"]
         if math.isfinite(self.max_pole_modulus):
             lines.append(f"  largest closed-loop pole |z| = {self.max_pole_modulus:.6f} "
-                         "(stable iff < 1)")
+                         f"(|z| - 1 = {self.max_pole_modulus_minus_one:+.4g}; stable iff < 1)")
         lines += [
             f"  continuous oracle K (T/2 + t_d) < b + B: {o.lhs_Ns_per_m:.4g} "
             f"{'<' if o.stable else '>='} {o.rhs_Ns_per_m:.4g} N s/m (margin "
@@ -866,8 +893,13 @@ class StabilityReport:
             lines += [f"  WARNING: {w}" for w in self.warnings]
             return "\n".join(lines)
         delay = show(self.largest_delay_s, "ms", 1e3)
+        if self.largest_delay_samples is not None:
+            delay += f" ({self.largest_delay_samples} samples)"
         if self.largest_delay_capped:
             delay = f">= {delay} (stable up to the longest delay searched)"
+        elif self.largest_delay_stopped == "undecided":
+            delay = (f">= {delay} (one sample more is undecided within the search's "
+                     "extended-precision budget)")
         lines += [
             f"  largest stable delay: {delay}",
             f"  longest stable sample period (delay held in samples): "
@@ -880,8 +912,9 @@ class StabilityReport:
     # --- tables and notebooks -------------------------------------------------------------
     #: Unit of each column of :meth:`to_frame` (``""``: dimensionless; None: text, flags).
     FRAME_UNITS: ClassVar[dict[str, str | None]] = {
-        "scene": None, "stable": None, "basis": None, "max_pole_modulus": "",
-        "n_poles": "", "largest_delay_s": "s", "largest_delay_capped": None,
+        "scene": None, "stable": None, "verdict": None, "basis": None,
+        "max_pole_modulus": "", "max_pole_modulus_minus_one": "", "n_poles": "",
+        "largest_delay_s": "s", "largest_delay_samples": "", "largest_delay_capped": None,
         "longest_sample_period_s": "s", "lowest_cutoff_rad_s": "rad/s",
         "lowest_cutoff_hz": "Hz", "oracle_K_tau_Ns_per_m": "N s/m",
         "oracle_b_plus_B_Ns_per_m": "N s/m", "oracle_margin_Ns_per_m": "N s/m",
@@ -911,9 +944,12 @@ class StabilityReport:
 
         record = {**self.to_dict(), "B_is_zero": self.B_is_zero}
         row = {
-            "scene": [self.scene], "stable": [self.stable], "basis": [self.basis],
-            "max_pole_modulus": [self.max_pole_modulus], "n_poles": [len(self.poles)],
+            "scene": [self.scene], "stable": [self.stable], "verdict": [self.verdict],
+            "basis": [self.basis], "max_pole_modulus": [self.max_pole_modulus],
+            "max_pole_modulus_minus_one": [self.max_pole_modulus_minus_one],
+            "n_poles": [len(self.poles)],
             "largest_delay_s": [number(self.largest_delay_s)],
+            "largest_delay_samples": [number(self.largest_delay_samples)],
             "largest_delay_capped": [self.largest_delay_capped],
             "longest_sample_period_s": [number(self.longest_sample_period_s)],
             "lowest_cutoff_rad_s": [number(self.lowest_cutoff_rad_s)],
@@ -963,8 +999,16 @@ class StabilityReport:
                 lowest_cutoff_rad_s=d["lowest_cutoff_rad_s"],
                 warnings=list(d["warnings"]), B_is_zero=bool(d["B_is_zero"]),
                 largest_delay_capped=bool(d["largest_delay_capped"]),
+                verdict=d["verdict"],
+                max_pole_modulus_minus_one=float(d["max_pole_modulus_minus_one"]),
+                largest_delay_samples=d["largest_delay_samples"],
+                largest_delay_stopped=d["largest_delay_stopped"],
             ))
         return out
+
+    def _verdict_word(self) -> str:
+        word = self.verdict or ("stable" if self.stable else "unstable")
+        return word.upper()
 
     def _summary(self) -> list[tuple[str, str]]:
         from .._frames import quantity
@@ -972,7 +1016,7 @@ class StabilityReport:
         def ms(value: float | None) -> str:
             return "none" if value is None else quantity(value * 1e3, "ms")
 
-        rows = [("verdict", f"{'STABLE' if self.stable else 'UNSTABLE'} ({self.basis})")]
+        rows = [("verdict", f"{self._verdict_word()} ({self.basis})")]
         if math.isfinite(self.max_pole_modulus):
             rows.append(("largest pole |z|", quantity(self.max_pole_modulus, "", 6)))
             cutoff = self.lowest_cutoff_rad_s
@@ -1022,14 +1066,14 @@ def stability_report(scene: Scene, *, margins: bool = True, n_points: int = 2000
     sampled = scene.has(Sampling.name)
     notes: list[str] = []
     if sampled:
-        poles = closed_loop_poles(scene)
-        rho = float(np.abs(poles).max(initial=0.0))
-        stable, basis = rho < 1.0, "exact sampled-data loop"
+        verdict, poles, rho, gap = _scene_poles(scene)
+        stable, basis = verdict == "stable", "exact sampled-data loop"
         top = math.pi / scene.sample_period_s
         model = "hybrid"
     else:
-        poles, rho = np.zeros(0, dtype=complex), float("nan")
+        poles, rho, gap = np.zeros(0, dtype=complex), float("nan"), float("nan")
         stable, basis = oracle.stable, "continuous oracle (scene not sampled)"
+        verdict = "stable" if stable else "unstable"
         top = scene.band["omega_max_rad_s"]
         model = "continuous"
     low = min(scene.band["omega_min_rad_s"], top / 10)
@@ -1039,13 +1083,19 @@ def stability_report(scene: Scene, *, margins: bool = True, n_points: int = 2000
     Z = closed_loop_impedance(scene, grid, model)
     bands = energy_generating_bands(Z, grid)
     colgate = colgate_condition(scene)
-    if not stable:
+    if verdict == "undecided":
+        notes.append(
+            f"{scene.name}: the verdict is UNDECIDED: the largest closed-loop pole lies on the "
+            f"unit circle within 768-bit rounding (|z| - 1 = {gap:+.3g}): the display is "
+            "marginal, neither proved stable nor proved unstable"
+        )
+    elif not stable:
         notes.append(
             f"{scene.name} is UNSTABLE ({basis}"
             + (f": a closed-loop pole at |z| = {rho:.4f} >= 1" if sampled else "")
             + "): a capture of it diverges"
         )
-    if sampled and stable != oracle.stable:
+    if sampled and verdict != "undecided" and stable != oracle.stable:
         notes.append(
             f"the continuous oracle says {'stable' if oracle.stable else 'unstable'} but the "
             f"exact sampled loop is {'stable' if stable else 'unstable'}: trust the exact verdict"
@@ -1055,17 +1105,20 @@ def stability_report(scene: Scene, *, margins: bool = True, n_points: int = 2000
             f"Re Z < 0 on {len(bands)} band(s): the display generates energy there and is not "
             "passive (coupled to a passive hand it may still go unstable)"
         )
-    delay_s = largest_delay_s(scene) if margins and sampled else None
+    delay = delay_search(scene) if margins and sampled else None
     report = StabilityReport(
         scene=scene.name, stable=bool(stable), basis=basis, max_pole_modulus=rho,
         poles=[complex(p) for p in poles], oracle=oracle, colgate=colgate,
         energy_bands_rad_s=bands,
-        largest_delay_s=delay_s,
-        largest_delay_capped=delay_s is not None and round(delay_s / scene.sample_period_s)
-        >= _default_max_samples(scene),
+        largest_delay_s=None if delay is None else delay.seconds,
+        largest_delay_capped=delay is not None and delay.stopped == "capped",
         longest_sample_period_s=longest_sample_period_s(scene) if margins and sampled else None,
         lowest_cutoff_rad_s=lowest_cutoff_rad_s(scene) if margins and sampled else None,
         warnings=notes,
         B_is_zero=scene.B == 0,
+        verdict=verdict,
+        max_pole_modulus_minus_one=gap,
+        largest_delay_samples=None if delay is None else delay.samples,
+        largest_delay_stopped="" if delay is None else delay.stopped,
     )
     return report

@@ -103,7 +103,7 @@ def reference_poles(case: Case) -> list:
 
     den = reference_polynomial(case)
     with mp.workdps(DIGITS + 20):
-        return mp.polyroots(den, maxsteps=2000, extraprec=4 * DIGITS * 4)
+        return mp.polyroots(den[::-1], maxsteps=2000, extraprec=16 * DIGITS, asc=True)
 
 
 def reference_gap(case: Case) -> float:

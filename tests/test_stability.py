@@ -12,6 +12,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 import hapfid
+from hapfid.theory import _certified as _cert
 from hapfid.theory import stability as stab
 from hapfid.theory.passivity import colgate_condition
 
@@ -219,23 +220,22 @@ def test_delay_margin_grid_equals_scene_by_scene():
     cutoff=st.one_of(st.none(), st.floats(5.0, 1e4)),
 )
 def test_schur_cohn_verdict_equals_the_eigenvalue_verdict(m, K, B, k, cutoff):
+    # the margin searches' batch (Schur-Cohn with its bound) and the single verdict (roots
+    # with theirs) agree everywhere, near the circle too (extended precision decides there)
     scene = _quiet(m=m, K=max(K, 1.0), B=B, delay_s=k * 1e-3, cutoff_rad_s=cutoff)
-    P0, PK, PB = stab._affine_den(scene)
-    den = (P0 + K * PK + B * PB)[None, :]
-    rho = np.abs(stab._roots(den, np.array([K == 0]))).max(initial=0.0)
-    assume(abs(rho - 1.0) > 1e-9)
-    assert stab._schur_stable(den, np.array([K == 0]))[0] == (rho < 1.0)
+    batch = stab._stable_batch([stab._Loop(scene)], scene.K, scene.B)[0]
+    assert _cert.NAMES[int(batch)] == stab.stability_verdict(scene)
 
 
 def test_schur_cohn_holds_for_long_delays():
     # degree up to ~200: the step-down keeps the eigenvalue verdict
     scene = _quiet(env="damper", B=1.0, cutoff_rad_s=125.0)
     for k in range(0, 201, 25):
-        P0, _, PB = stab._affine_den(scene, delay_samples=k)
+        loops = [stab._Loop(scene, delay_samples=k)]
         for B in (0.3, 1.0, 3.0):
-            den = (P0 + B * PB)[None, :]
-            rho = np.abs(stab._roots(den, np.array([True]))).max()
-            assert stab._schur_stable(den, np.array([True]))[0] == (rho < 1.0)
+            rho = stab.max_pole_modulus(scene.with_values({"effects.delay.delay_s": k * 1e-3}),
+                                        0.0, B)
+            assert (stab._stable_batch(loops, 0.0, B)[0] == _cert.STABLE) == (rho < 1.0)
 
 
 def test_damper_delay_margin_is_its_boundary():

@@ -14,8 +14,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from benchmarks._stability_suite import (NANOSECOND, STIFF, Case, reference_gap,
-                                         reference_polynomial)
+from benchmarks._stability_suite import NANOSECOND, STIFF, Case, reference_gap, reference_polynomial
 from hapfid.simulation.linear import LoopPolynomials
 from hapfid.simulation.plant import Plant, zoh_transfer_mp
 from hapfid.theory import _certified as cert

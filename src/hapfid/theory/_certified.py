@@ -30,12 +30,16 @@ from collections.abc import Callable
 
 import numpy as np
 
+__all__ = ["NAMES", "PRECISIONS", "SAFETY", "STABLE", "UNDECIDED", "UNSTABLE", "Budget",
+           "certify", "companion_roots", "deflate", "precise", "precise_code", "root_codes",
+           "schur_codes", "schur_interval", "trim"]
+
 STABLE, UNSTABLE, UNDECIDED = 1, 0, -1
 NAMES = {STABLE: "stable", UNSTABLE: "unstable", UNDECIDED: "undecided"}
 
 _U = 2.0 ** -53
 #: How far beyond its first-order rounding bound a double-precision verdict must lie.
-SAFETY = 1e3
+SAFETY = 10.0
 #: Bits of the extended-precision ladder.
 PRECISIONS = (192, 384, 768)
 

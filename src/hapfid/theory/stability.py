@@ -158,9 +158,15 @@ class _Loop:
         self._exact: dict[int, tuple[list, list, list]] = {}
 
     def double(self, K: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The double rows and the magnitudes their rounding is relative to.
+
+        ``PK = P1 - P0`` (and ``PB``) is a difference: its rounding is relative to ``|P0|``,
+        not to ``|PK|`` (at T = 1 ns a term of 5e-18 next to 1 is lost), and ``K`` scales it.
+        """
         den = self.P0[None, :] + K[:, None] * self.PK[None, :] + B[:, None] * self.PB[None, :]
-        mag = (np.abs(self.P0)[None, :] + np.abs(K)[:, None] * np.abs(self.PK)[None, :]
-               + np.abs(B)[:, None] * np.abs(self.PB)[None, :])
+        a0 = np.abs(self.P0)[None, :]
+        mag = (a0 + np.abs(K)[:, None] * (np.abs(self.PK)[None, :] + 2 * a0)
+               + np.abs(B)[:, None] * (np.abs(self.PB)[None, :] + 2 * a0))
         return den, mag
 
     def exact(self, prec: int) -> tuple[list, list, list]:
@@ -224,11 +230,13 @@ def _certified_roots(loop: _Loop, K: np.ndarray, B: np.ndarray
 
 
 def _stable_batch(loops: list[_Loop], K: float, B: float,
-                  budget: _cert.Budget | None = None, precise: bool = True) -> np.ndarray:
+                  budget: _cert.Budget | None = None, precise: bool = True,
+                  roots: bool = True) -> np.ndarray:
     """Verdict codes, one loop (one row) each: Schur-Cohn with its bound, then the rest precise.
 
-    The margin searches' verdicts (O(n^2) per polynomial, no roots). With ``precise=False``
-    the double-precision codes alone (UNDECIDED where their bound leaves doubt).
+    The margin searches' verdicts (O(n^2) per polynomial). Rows the step-down leaves
+    undecided (an unstable one always: it is proved by its roots) go to the roots and their
+    bound (``roots``), then to extended precision (``precise``).
     """
     Ks, Bs = np.array([float(K)]), np.array([float(B)])
     drift = np.array([K == 0])
@@ -238,8 +246,7 @@ def _stable_batch(loops: list[_Loop], K: float, B: float,
     den = np.concatenate([np.pad(d, ((0, 0), (0, n - d.shape[1]))) for d, _ in rows])
     mag = np.concatenate([np.pad(m, ((0, 0), (0, n - m.shape[1]))) for _, m in rows])
     codes = _cert.schur_codes(den, mag)
-    for i in np.flatnonzero(codes == _cert.UNDECIDED):
-        # the step-down's running bound is pessimistic at high degree: the roots' own bound
+    for i in np.flatnonzero(codes == _cert.UNDECIDED) if roots else ():
         row, row_mag = _cert.trim(den[i:i + 1], mag[i:i + 1])
         codes[i] = _cert.root_codes(row, row_mag, _cert.companion_roots(row))[0]
         if codes[i] == _cert.UNDECIDED and precise:
@@ -524,15 +531,18 @@ def delay_search(scene: Scene, max_samples: int | None = None) -> DelaySearch:
     budget = _budget()
     loops: dict[int, _Loop] = {}
 
-    def double(ks: list[int]) -> np.ndarray:
-        """Double-precision verdicts (Schur-Cohn with its bound; UNDECIDED where unsure)."""
+    def double(ks: list[int], roots: bool = True) -> np.ndarray:
+        """Double-precision verdicts (with their bounds; UNDECIDED where unsure)."""
         return _stable_batch([loops.setdefault(k, _Loop(scene, delay_samples=k)) for k in ks],
-                             scene.K, scene.B, None, precise=False)
+                             scene.K, scene.B, None, precise=False, roots=roots)
 
     def proved(k: int, code: int) -> int:
         if code != _cert.UNDECIDED:
             return code
         return _cert.precise_code(loops[k].builder(scene.K, scene.B, scene.K == 0), budget)
+
+    def bracket(k: int) -> bool:  # the step-down alone: stable with its margin, or not
+        return bool(double([k], roots=False)[0] == _cert.STABLE)
 
     first = proved(0, double([0])[0])
     if first != _cert.STABLE:
@@ -543,12 +553,12 @@ def delay_search(scene: Scene, max_samples: int | None = None) -> DelaySearch:
     # upward one k at a time while they prove stable (the verdict is the stable run from
     # zero delay, not a bracketing guess; extended precision is spent from the small k up).
     good, bad = 0, 1
-    while bad <= max_samples and double([bad])[0] == _cert.STABLE:
+    while bad <= max_samples and bracket(bad):
         good, bad = bad, 2 * bad
     bad = min(bad, max_samples + 1)
     while bad - good > 1:
         mid = (good + bad) // 2
-        good, bad = (mid, bad) if double([mid])[0] == _cert.STABLE else (good, mid)
+        good, bad = (mid, bad) if bracket(mid) else (good, mid)
     codes = double(list(range(good + 1)))
     run, code = -1, _cert.STABLE
     for k in range(good + 1):

@@ -313,12 +313,11 @@ class Budget:
 
     def __init__(self, units: float = math.inf):
         self.left = units
-        self.exhausted = False
 
     def take(self, n: int) -> bool:
+        """Spend the work of one polynomial of degree ``n``; False if it is not left."""
         cost = float((n + 1) ** 2)
         if cost > self.left:
-            self.exhausted = True
             return False
         self.left -= cost
         return True

@@ -11,7 +11,10 @@ linear stage. Its characteristic polynomial is the denominator of
 built from the same blocks the simulator filters with, so the verdict here and a simulated
 capture cannot disagree about the loop. The display (uncoupled: the human force is an input) is
 stable iff every root of ``den`` lies strictly inside the unit circle. Roots are the
-eigenvalues of the (balanced) companion matrix, batched over parameter grids.
+eigenvalues of the (balanced) companion matrix, batched over parameter grids, and every verdict
+is proved or said undecided (:func:`stability_verdict`, decision 0150): double precision where
+its rounding bound leaves no doubt, the loop rebuilt in extended precision where a pole lies
+too near the circle for double (as ``T -> 0`` every pole tends to ``z = 1``).
 
 Two details:
 
@@ -29,10 +32,11 @@ that of the linearized loop. The continuous oracle ``K (T/2 + t_d) < b + B``
 with a stiff damper diverges although the oracle passes it).
 
 Margins (:func:`largest_delay_s`, :func:`longest_sample_period_s`, :func:`lowest_cutoff_rad_s`)
-scan the parameter on a grid (one batched Schur-Cohn test: the verdict without the roots,
-O(n^2) per polynomial; tests hold it to the eigenvalues), take the stable interval that
-contains the scene's own value (or, if the scene is unstable, the nearest stable one in the
-direction searched) and bisect its edge.
+scan the parameter on a grid (one batched Schur-Cohn test with a margin for its rounding: the
+verdict without the roots, O(n^2) per polynomial; rows it cannot settle go to the roots, then
+to extended precision), take the stable interval that contains the scene's own value (or, if
+the scene is unstable, the nearest stable one in the direction searched) and bisect its edge
+on proved verdicts, within a bounded extended-precision budget (decisions 0032, 0151).
 """
 
 from __future__ import annotations

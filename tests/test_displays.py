@@ -248,3 +248,35 @@ def test_rule_scripts_print_stability_warnings_on_the_console(tmp_path, capfd):
         sys.stderr, warnings.showwarning = saved
     # (the log gets it through the usual showwarning, which pytest records instead here)
     assert "WARNING (capture_simulated_x): x is unstable" in capfd.readouterr().err
+
+
+def test_margin_json_gives_one_object_per_variant():
+    # decision 0151: each variant's poles beside its own modulus and margins
+    scene = hapfid.load_scene("config/scenes/fig04b_damper_delay.yaml")
+    summary = display.margin_summary(scene, margins=False)
+    # (variants without ids are named by their labels)
+    assert "poles" not in summary and list(summary["variants"]) == [label for label, _ in
+                                                                  scene.variants()]
+    for name, report in summary["variants"].items():
+        top = max(abs(complex(re, im)) for re, im in report["poles"])
+        assert report["max_pole_modulus"] == pytest.approx(top, rel=1e-15), name
+    assert summary["max_pole_modulus"] == max(r["max_pole_modulus"]
+                                              for r in summary["variants"].values())
+    assert summary["stable"] == all(r["stable"] for r in summary["variants"].values())
+
+
+@pytest.mark.parametrize("K, stable", [(300.0, True), (300.0 * 40, False)])
+def test_lowest_cutoff_without_a_damper_is_any_or_none(K, stable):
+    # decision 0032: B = 0, the filter acts on nothing: 0.0 ("any") if stable, None if not
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = make_scene(env="spring", K=K, m=0.15, b=0.2, T=5e-4, cutoff_rad_s=100.0)
+    report = hapfid.stability_report(scene)
+    assert report.stable is stable
+    d = report.to_dict()
+    if stable:
+        assert d["lowest_cutoff_rad_s"] == 0.0 and d["lowest_cutoff_hz"] == 0.0
+        assert "cut-off: any" in report.format()
+    else:
+        assert d["lowest_cutoff_rad_s"] is None and d["lowest_cutoff_hz"] is None
+        assert "B = 0, the filter acts on no virtual damper" in report.format()

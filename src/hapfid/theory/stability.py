@@ -75,6 +75,7 @@ _GRID_MAX_SAMPLES = 200  # default cap of the grid form of largest_delay_s
 _MAX_DELAY_SAMPLES = 512  # the longest delay (samples) largest_delay_s searches by default
 #: Extended-precision work (sum of squared degrees) one margin search may spend (decision 0151).
 _SEARCH_BUDGET = 2.0e5
+_PERIOD_FACTOR = 1e3  # longest_sample_period_s searches T / 1000 .. 1000 T
 
 
 # --- the loop polynomial ---------------------------------------------------------------------
@@ -693,7 +694,7 @@ def _largest_delay_grid(scene: Scene, max_samples: int | None, K: Any, B: Any) -
     return values.reshape(shape)
 
 
-def longest_sample_period_s(scene: Scene, factor: float = 1e3) -> float | None:
+def longest_sample_period_s(scene: Scene, factor: float = _PERIOD_FACTOR) -> float | None:
     """Longest sample period that keeps the display stable, the delay held in samples.
 
     Parameters
@@ -811,6 +812,8 @@ class StabilityReport:
     largest_delay_stopped : str
         Why the delay search stopped (:class:`DelaySearch`): ``"edge"``, ``"capped"``,
         ``"undecided"``, or ``""`` when not searched.
+    longest_sample_period_capped : bool
+        The display is stable up to the longest period searched (``1000 T``: a lower bound).
 
     """
 
@@ -832,6 +835,7 @@ class StabilityReport:
     max_pole_modulus_minus_one: float = float("nan")
     largest_delay_samples: int | None = None
     largest_delay_stopped: str = ""
+    longest_sample_period_capped: bool = False
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping (complex poles as ``[re, im]``)."""
@@ -860,6 +864,7 @@ class StabilityReport:
             "largest_delay_capped": self.largest_delay_capped,
             "largest_delay_stopped": self.largest_delay_stopped,
             "longest_sample_period_s": self.longest_sample_period_s,
+            "longest_sample_period_capped": self.longest_sample_period_capped,
             "lowest_cutoff_rad_s": self.lowest_cutoff_rad_s,
             "lowest_cutoff_hz": (None if self.lowest_cutoff_rad_s is None
                                  else self.lowest_cutoff_rad_s / (2 * math.pi)),
@@ -914,10 +919,12 @@ class StabilityReport:
         elif self.largest_delay_stopped == "undecided":
             delay = (f">= {delay} (one sample more is undecided within the search's "
                      "extended-precision budget)")
+        period = show(self.longest_sample_period_s, "ms", 1e3)
+        if self.longest_sample_period_capped:
+            period = f">= {period} (stable up to the longest period searched)"
         lines += [
             f"  largest stable delay: {delay}",
-            f"  longest stable sample period (delay held in samples): "
-            f"{show(self.longest_sample_period_s, 'ms', 1e3)}",
+            f"  longest stable sample period (delay held in samples): {period}",
             f"  lowest stable velocity-filter cut-off: {cutoff}",
         ]
         lines += [f"  WARNING: {w}" for w in self.warnings]
@@ -1017,6 +1024,7 @@ class StabilityReport:
                 max_pole_modulus_minus_one=float(d["max_pole_modulus_minus_one"]),
                 largest_delay_samples=d["largest_delay_samples"],
                 largest_delay_stopped=d["largest_delay_stopped"],
+                longest_sample_period_capped=bool(d["longest_sample_period_capped"]),
             ))
         return out
 
@@ -1120,13 +1128,16 @@ def stability_report(scene: Scene, *, margins: bool = True, n_points: int = 2000
             "passive (coupled to a passive hand it may still go unstable)"
         )
     delay = delay_search(scene) if margins and sampled else None
+    period = longest_sample_period_s(scene) if margins and sampled else None
     report = StabilityReport(
         scene=scene.name, stable=bool(stable), basis=basis, max_pole_modulus=rho,
         poles=[complex(p) for p in poles], oracle=oracle, colgate=colgate,
         energy_bands_rad_s=bands,
         largest_delay_s=None if delay is None else delay.seconds,
         largest_delay_capped=delay is not None and delay.stopped == "capped",
-        longest_sample_period_s=longest_sample_period_s(scene) if margins and sampled else None,
+        longest_sample_period_s=period,
+        longest_sample_period_capped=period is not None
+        and period >= _PERIOD_FACTOR * scene.sample_period_s * (1 - 1e-12),
         lowest_cutoff_rad_s=lowest_cutoff_rad_s(scene) if margins and sampled else None,
         warnings=notes,
         B_is_zero=scene.B == 0,

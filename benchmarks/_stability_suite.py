@@ -73,18 +73,26 @@ def _poly_add(p: list, q: list) -> list:
     return [(p[i] if i < len(p) else 0) + (q[i] if i < len(q) else 0) for i in range(n)]
 
 
+def reference_device(m: float, b: float, T: float) -> tuple[list, list]:
+    """``(gn, gd)``, held force -> sampled position, from ``mpmath.expm`` (at the context's
+    precision): the augmented state ``(x, v, F)`` over one sample."""
+    import mpmath as mp
+
+    m, b, T = mp.mpf(m), mp.mpf(b), mp.mpf(T)
+    aug = mp.matrix([[0, 1, 0], [0, -b / m, 1 / m], [0, 0, 0]])
+    phi = mp.expm(aug * T)
+    a00, a01, a10, a11 = phi[0, 0], phi[0, 1], phi[1, 0], phi[1, 1]
+    b0, b1 = phi[0, 2], phi[1, 2]
+    return [mp.mpf(0), b0, a01 * b1 - a11 * b0], [mp.mpf(1), -(a00 + a11), a00 * a11 - a01 * a10]
+
+
 def reference_polynomial(case: Case) -> list:
     """``den`` in powers of ``z^-1`` at :data:`DIGITS` digits, built independently."""
     import mpmath as mp
 
     with mp.workdps(DIGITS + 20):
-        m, b, T = mp.mpf(case.m), mp.mpf(case.b), mp.mpf(case.T)
-        aug = mp.matrix([[0, 1, 0], [0, -b / m, 1 / m], [0, 0, 0]])
-        phi = mp.expm(aug * T)
-        a00, a01, a10, a11 = phi[0, 0], phi[0, 1], phi[1, 0], phi[1, 1]
-        b0, b1 = phi[0, 2], phi[1, 2]
-        gn = [mp.mpf(0), b0, a01 * b1 - a11 * b0]
-        gd = [mp.mpf(1), -(a00 + a11), a00 * a11 - a01 * a10]
+        T = mp.mpf(case.T)
+        gn, gd = reference_device(case.m, case.b, case.T)
         vn, vd = [1 / T, -1 / T], [mp.mpf(1)]
         if case.cutoff_rad_s is not None:
             a = mp.exp(-mp.mpf(case.cutoff_rad_s) * T)

@@ -14,7 +14,9 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from benchmarks._stability_suite import NANOSECOND, STIFF, Case, reference_gap, reference_polynomial
+from benchmarks._stability_suite import NANOSECOND, STIFF, Case, reference_device, reference_gap
+from hapfid.effects import by_stage
+from hapfid.exceptions import StabilityWarning
 from hapfid.simulation.linear import LoopPolynomials
 from hapfid.simulation.plant import Plant, zoh_transfer_mp
 from hapfid.theory import _certified as cert
@@ -115,6 +117,7 @@ def test_margin_searches_are_bounded_at_one_nanosecond():
     assert reference_gap(replace(NANOSECOND, delay_samples=search.samples)) < 0
     report = stab.stability_report(scene)
     assert report.verdict == "stable" and report.largest_delay_stopped == "undecided"
+    assert report.longest_sample_period_capped  # stable to 1000 T: a lower bound
     assert ">= " in report.format() and "undecided" in report.format()
 
 
@@ -123,28 +126,25 @@ def test_a_marginal_display_is_undecided():
     case = Case("free mass", b=0.0, K=0.0, B=0.0, T=1e-3)
     scene = case.scene()
     assert stab.stability_verdict(scene) == "undecided"
-    with pytest.warns(hapfid_warning()):
+    with pytest.warns(StabilityWarning, match="undecided"):
         assert not stab.is_stable(scene)
     report = stab.stability_report(scene, margins=False)
     assert report.verdict == "undecided" and "UNDECIDED" in report.format()
 
 
-def hapfid_warning():
-    from hapfid.exceptions import StabilityWarning
-
-    return StabilityWarning
-
-
 @pytest.mark.parametrize("m, b, T", [(0.1, 0.1, 1e-3), (0.05, 0.02, 4e-6), (0.1, 0.0, 1e-3),
                                      (1e-4, 1.0, 1e-2), (0.1, 0.1, 1e-9)])
 def test_extended_precision_device_is_the_matrix_exponentials(m, b, T):
+    # the closed forms (series as T -> 0) against mpmath.expm, both at 256 bits
     import mpmath
 
     with mpmath.workprec(256):
         num, den = zoh_transfer_mp(m, b, T, mpmath.mp)
-        ref = reference_polynomial(Case("x", m=m, b=b, T=T, K=0.0, B=0.0))
-        # K = B = 0: the reference den is the device's own
-        assert [float(x) for x in den] == pytest.approx([float(x) for x in ref], rel=1e-30)
+        gn, gd = reference_device(m, b, T)
+        for ours, ref in ((num, gn), (den, gd)):  # expm is accurate to its largest entry
+            scale = max(abs(y) for y in ref)
+            for x, y in zip(ours, ref, strict=True):
+                assert abs(x - y) <= mpmath.mpf(10) ** -60 * scale
     pn, pd = Plant.from_device(m, b, T).transfer()
     assert [float(x) for x in num] == pytest.approx(pn, rel=1e-9, abs=0)
 
@@ -158,7 +158,7 @@ def test_extended_precision_loop_is_the_double_loop():
     with mpmath.workprec(192):
         c, _ = loop.builder(case.K, case.B, False)(192)
     poly = LoopPolynomials(Plant.from_device(case.m, case.b, case.T), case.K, case.B,
-                           __import__("hapfid").effects.by_stage(scene.effects))
+                           by_stage(scene.effects))
     assert [float(x) for x in c] == pytest.approx(poly.den, rel=1e-12, abs=1e-15)
 
 

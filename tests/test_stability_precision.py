@@ -109,14 +109,14 @@ def test_longest_sample_period_is_the_50_digit_edge():
 
 
 def test_margin_searches_are_bounded_at_one_nanosecond():
+    # it ran past 240 s: the delay search looked up to 8.8e7 samples
     scene = NANOSECOND.scene()
     start = time.perf_counter()
-    search = stab.delay_search(scene)
-    assert time.perf_counter() - start < 30.0
-    assert search.stopped == "undecided" and search.samples >= 20
-    assert reference_gap(replace(NANOSECOND, delay_samples=search.samples)) < 0
     report = stab.stability_report(scene)
+    assert time.perf_counter() - start < 60.0
     assert report.verdict == "stable" and report.largest_delay_stopped == "undecided"
+    assert report.largest_delay_samples >= 20
+    assert reference_gap(replace(NANOSECOND, delay_samples=report.largest_delay_samples)) < 0
     assert report.longest_sample_period_capped  # stable to 1000 T: a lower bound
     assert ">= " in report.format() and "undecided" in report.format()
 

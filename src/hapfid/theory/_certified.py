@@ -83,13 +83,13 @@ def root_codes(den: np.ndarray, mag: np.ndarray, roots: np.ndarray) -> np.ndarra
     if n == 0:
         return np.full(rows, STABLE)
     r = np.abs(roots)
-    # sum_j M_j |z|^(n-j) and |P'(z)| = |a_0| prod_{l != i} |z_i - z_l|
-    powers = r[:, :, None] ** np.arange(n, -1, -1)[None, None, :]
-    size = np.einsum("rij,rj->ri", powers, mag[:, : n + 1])
     diff = np.abs(roots[:, :, None] - roots[:, None, :])
     idx = np.arange(n)
     diff[:, idx, idx] = 1.0
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        # sum_j M_j |z|^(n-j) and |P'(z)| = |a_0| prod_{l != i} |z_i - z_l|
+        powers = r[:, :, None] ** np.arange(n, -1, -1)[None, None, :]
+        size = np.einsum("rij,rj->ri", powers, mag[:, : n + 1])
         slope = np.abs(den[:, :1]) * np.prod(diff, axis=2)
         bound = SAFETY * _eta(n) * size / slope
         diff[:, idx, idx] = np.inf

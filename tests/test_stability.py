@@ -16,6 +16,8 @@ from hapfid.theory import _certified as _cert
 from hapfid.theory import stability as stab
 from hapfid.theory.passivity import colgate_condition
 
+pytestmark = pytest.mark.dispatch  # verdicts under another CPU, too (decision 0145)
+
 
 def _impulse_growth(scene: hapfid.Scene, n: int = 20000) -> float:
     """max |x| over the last tenth of an impulse response over max |x| of the first tenth."""

@@ -99,12 +99,14 @@ def test_names_that_would_collide_are_refused_naming_both(case, tmp_path, monkey
         "same_id": lambda: _scene(tmp_path, "b/ids.yaml", "ids", ON + ON[ON.index("  -"):]),
     }[case]()
     message = _refused([first, second])
+    if case == "same_id":  # the scene door itself refuses two variants with one id
+        assert message.startswith(f"displays.scenes.1: {second}: field variants.1.id")
+        assert "is also the id of variants.0" in message
+        return
     assert message.startswith(f"displays.scenes.1 ({second})")
-    if case != "same_id":
-        assert "displays.scenes.0 (a/twin.yaml)" in message
+    assert "displays.scenes.0 (a/twin.yaml)" in message
     assert {"same_name": "both named 'twin'", "same_file": "list it once",
-            "same_condition": "variant named 'twin-on'",
-            "same_id": "two variants are named 'ids-on'"}[case] in message
+            "same_condition": "variant named 'twin-on'"}[case] in message
 
 
 # names near the safe ones: path separators, dots, dashes, and any text

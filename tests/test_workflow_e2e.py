@@ -48,6 +48,26 @@ def _snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
                           capture_output=True, text=True, timeout=600)
 
 
+def _why(run: subprocess.CompletedProcess, workdir: Path) -> str:
+    """A failed run's refusals and the logs of its failed jobs (its own output is long)."""
+    import re
+
+    text = run.stdout + run.stderr
+    lines = [line for line in text.splitlines() if line.startswith(("hapfid", "Error in rule"))]
+    for log in re.findall(r"log: (\S+) \(check log", text):
+        path = workdir / log
+        lines.append(f"--- {log}:\n" + (path.read_text()[-2000:] if path.exists() else "-"))
+    return "\n".join(lines) or text[-3000:]
+
+
+def _same_code_as_the_release(workdir: Path) -> bool:
+    """Whether the library's commit is the one the release recorded (figures embed it)."""
+    from hapfid.provenance import code_version
+
+    recorded = json.loads((results(workdir) / "fig03_spring.prov.json").read_text())["code"]
+    return recorded == code_version()
+
+
 def _rules_run(run: subprocess.CompletedProcess) -> list[str]:
     """The rules of the jobs a run finished (Snakemake's 'Finished jobid: N (Rule: x)')."""
     import re
@@ -159,10 +179,12 @@ def test_a_sealed_release_is_never_rewritten_and_an_identical_build_is_a_no_op(w
     finally:
         config.write_text(original)
     assert manifest.read_bytes() == sealed
-    # the build made again as it was: sealing it into the same release writes nothing
+    # the build made again as it was: sealing it into the same release writes nothing (when
+    # nobody committed since the shared run: the figures embed the library's commit)
     again = _snakemake(workdir)
-    assert again.returncode == 0, again.stderr[-2000:]
-    assert "already sealed with these files" in again.stderr
+    if _same_code_as_the_release(workdir):
+        assert again.returncode == 0, _why(again, workdir)
+        assert "already sealed with these files" in again.stderr
     assert manifest.read_bytes() == sealed
 
 
@@ -177,7 +199,7 @@ def test_a_new_capture_makes_a_new_release_from_the_jobs_it_touches(workdir):
     shutil.copy(folder / "sim0.parquet", new)
     try:
         run = _snakemake(workdir, "--config", "release=e2e-next")
-        assert run.returncode == 0, run.stderr[-3000:]
+        assert run.returncode == 0, _why(run, workdir)
         rules = [r for r in _rules_run(run) if r != "all"]
         assert 1 < len(rules) <= 6 and rules[-1] == "release", rules
         after = {p: p.read_bytes() for p in sorted(results(workdir).rglob("*")) if p.is_file()}
@@ -196,7 +218,8 @@ def test_a_new_capture_makes_a_new_release_from_the_jobs_it_touches(workdir):
         shutil.rmtree(workdir / "results" / "e2e-next", ignore_errors=True)
         (workdir / "results" / ".receipts" / "e2e-next.json").unlink(missing_ok=True)
         restore = _snakemake(workdir)
-        assert restore.returncode == 0, restore.stderr[-2000:]
+        assert restore.returncode == 0 or not _same_code_as_the_release(workdir), _why(
+            restore, workdir)
 
 
 def test_report_builds_self_contained(report):

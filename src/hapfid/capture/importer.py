@@ -298,7 +298,10 @@ def import_log(
         Run name (default ``import-{file stem}``); the file is ``{out_dir}/{run}.parquet``
         and is never overwritten.
     sample_period_s : float, optional
-        The log's sample period (default: the scene's ``render.sample_period_s``).
+        The log's sample period (default: the scene's ``render.sample_period_s``); it must be
+        the scene's within the clock tolerance
+        (:func:`~hapfid.capture.logs.check_sample_period`), since the period is part of the
+        condition.
     allow_gaps : bool
         Accept lost samples (a time step of several periods), as ``read_capture`` does.
 
@@ -311,7 +314,7 @@ def import_log(
     ------
     CaptureError
         If the file cannot be read, a mapped column is missing or not numeric, a unit is
-        unknown, or the capture validation refuses the data (the message names the source
+        unknown, the sample period is not the scene's, or the capture validation refuses the data (the message names the source
         file, the mapping and the problem); nothing is left behind.
     SceneError
         If the scene is invalid.
@@ -320,7 +323,7 @@ def import_log(
 
     from .. import Capture, read_capture, write_capture
     from ..provenance import creation_time
-    from .logs import CAPTURE_FORMAT
+    from .logs import CAPTURE_FORMAT, check_sample_period
     from .record import CAPTURE_DIR
 
     path = Path(path)
@@ -334,6 +337,7 @@ def import_log(
     T = float(the_scene.sample_period_s if sample_period_s is None else sample_period_s)
     if not (T > 0 and math.isfinite(T)):
         raise CaptureError(f"sample_period_s = {T}: give the log's sample period in s (> 0)")
+    check_sample_period(T, the_scene, f"{path}: --sample-period")  # bound to the scene
     constants = {k: _constant(v) for k, v in fields.items() if k in ("command", "flags")}
     constants = {k: v for k, v in constants.items() if v is not None}
     wanted = {k: v for k, v in fields.items() if k not in constants}

@@ -25,17 +25,18 @@ from typing import Any
 import serial
 from serial.tools import list_ports
 
-from ..exceptions import DeviceGoneError, DeviceSilentError, LinkError
+from ..exceptions import CaptureError, DeviceGoneError, DeviceSilentError, LinkError
 from ..provenance import creation_time, package_versions, provenance_record
 from ..scene import Scene
-from .logs import CAPTURE_FORMAT, CaptureWriter
-from .protocol import FrameParser, LinkStats
+from .logs import CAPTURE_FORMAT, CaptureWriter, check_sample_period
+from .protocol import FrameParser, LinkStats, run_rows
 
 __all__ = [
     "DEFAULT_BAUDRATE",
     "DEFAULT_PID",
     "DEFAULT_VID",
     "DeviceGoneError",
+    "DevicePeriodError",
     "DeviceSilentError",
     "LinkError",
     "Recording",
@@ -172,6 +173,10 @@ def capture_record(
     return provenance_record(rule="hapfid capture", params={"port": port}, extra={"capture": info})
 
 
+class DevicePeriodError(LinkError):
+    """The device's info frame announces a sample period that is not its scene's."""
+
+
 def record_run(
     port: serial.SerialBase,
     path: str | Path,
@@ -186,8 +191,10 @@ def record_run(
     """Record ``n_samples`` sample periods of frames from an open port into ``path``.
 
     The run ends when the device's sequence numbers cover ``n_samples`` (lost frames
-    included, so a lossy link does not run over). ``progress(k)`` is called with the
-    number of new frames after each chunk.
+    included, so a lossy link does not run over) and no frame is held for the frames after
+    it to decide (:class:`~.protocol.FrameParser`): every frame of the run is kept; frames
+    past it (the rest of the last chunk read) are counted in ``frames_after_run``. A device
+    that falls silent or goes away once the frames received cover the run ends it complete. ``progress(k)`` is called with the number of new frames after each chunk.
 
     Parameters
     ----------
@@ -196,7 +203,9 @@ def record_run(
     path : str or Path
         The capture to write (``.parquet``); its journal is ``path`` + ``.partial``.
     record : dict
-        The provenance record stored in the capture's metadata (scene, source, versions).
+        The provenance record stored in the capture's metadata (scene, source, versions);
+        ``record["capture"]["sample_period_s"]`` is the scene's period, which the device's
+        info frames must announce (:func:`~.logs.check_sample_period`).
     n_samples : int
         Sample periods to record (received and lost frames both count).
     silent_timeout_s : float, optional
@@ -210,60 +219,103 @@ def record_run(
 
     Raises
     ------
-    DeviceSilentError, DeviceGoneError
+    DeviceSilentError, DeviceGoneError, DevicePeriodError
         After flushing everything received to the ``.partial`` file, which is kept.
 
     """
-    parser = FrameParser()
+    period_s = float(record["capture"]["sample_period_s"])
+    parser = FrameParser(expected_period_us=round(period_s * 1e6))
     record = dict(record, capture={**record["capture"], "n_samples": int(n_samples)})
     writer = CaptureWriter(path, record, flush_interval_s=flush_interval_s, wire=True)
-    start = last_data = time.monotonic()
-    first_seq: int | None = None
-    covered = 0
+    run = _Run(parser, writer, record["capture"], n_samples, progress)
+    start = time.monotonic()
     try:
-        while covered < n_samples:
-            try:
-                # Whatever has arrived (at least one byte, or the read timeout): lowest
-                # latency, and a backlog comes back as one big chunk, which the parser
-                # handles fastest, so it catches up exactly when it falls behind.
-                chunk = port.read(min(chunk_bytes, max(1, port.in_waiting)))
-            except (serial.SerialException, OSError) as exc:
-                raise DeviceGoneError(f"{port.port}: device gone ({exc})") from exc
-            now = time.monotonic()
-            if not chunk:
-                if now - last_data > silent_timeout_s:
-                    raise DeviceSilentError(
-                        f"{port.port}: device silent for {silent_timeout_s} s (the port is "
-                        "open: is the firmware streaming?)"
-                    )
-                continue
-            last_data = now
-            writer.write_wire(chunk)  # in the kernel before it is parsed: survives a kill
-            cols = parser.feed(chunk)
-            if not len(cols["seq"]):
-                continue
-            first_seq = int(cols["seq"][0]) if first_seq is None else first_seq
-            keep = (cols["seq"].astype(int) - first_seq) < n_samples
-            cols = {k: v[keep] for k, v in cols.items()}
-            covered = int(cols["seq"][-1]) - first_seq + 1 if keep.any() else n_samples
-            writer.append(cols)
-            if progress:
-                progress(int(keep.sum()))
+        _read_until_covered(port, run, silent_timeout_s, chunk_bytes)
     except LinkError as exc:
-        cols = parser.finish()
-        if len(cols["seq"]) and first_seq is not None:
-            keep = (cols["seq"].astype(int) - first_seq) < n_samples
-            writer.append({k: v[keep] for k, v in cols.items()})
-        _note(writer, parser.stats, complete=False)
-        partial = writer.close(finalize=False)
-        err = type(exc)(f"{exc}; {writer.rows_written} frames kept in {partial}")
-        err.recording = Recording(partial, parser.stats, writer.rows_written,
-                                  time.monotonic() - start, complete=False)
-        raise err from exc
+        run.add(parser.finish())
+        if not run.covered_all() or isinstance(exc, DevicePeriodError):
+            _note(writer, parser.stats, complete=False)
+            partial = writer.close(finalize=False)
+            err = type(exc)(f"{exc}; {writer.rows_written} frames kept in {partial}")
+            err.recording = Recording(partial, parser.stats, writer.rows_written,
+                                      time.monotonic() - start, complete=False)
+            raise err from exc
+    else:
+        run.add(parser.finish())  # the torn rest of the last chunk (never a held frame)
     _note(writer, parser.stats, complete=True)
     final = writer.close()
     elapsed = time.monotonic() - start
     return Recording(final, parser.stats, writer.rows_written, elapsed, complete=True)
+
+
+@dataclass
+class _Run:
+    """The frames of one run so far: appended to the writer, their coverage of the run."""
+
+    parser: FrameParser
+    writer: CaptureWriter
+    info: dict[str, Any]
+    n_samples: int
+    progress: Callable[[int], Any] | None
+    first_seq: int | None = None
+    covered: int = 0
+    period_checked_us: int | None = None
+
+    def add(self, cols: dict[str, Any]) -> None:
+        if not len(cols["seq"]):
+            return
+        if self.first_seq is None:
+            self.first_seq = int(cols["seq"][0])
+        self.covered = int(cols["seq"][-1]) - self.first_seq + 1
+        cols = run_rows(cols, self.first_seq, self.n_samples, self.parser.stats)
+        self.writer.append(cols)
+        if self.progress:
+            self.progress(len(cols["seq"]))
+
+    def covered_all(self) -> bool:
+        """Whether the decided frames cover the run and none waits for more."""
+        return self.covered >= self.n_samples and not self.parser.holding
+
+    def check_period(self, port_name: str) -> None:
+        """Refuse a device whose info frame announces another period than its scene's."""
+        period_us = self.parser.stats.sample_period_us
+        if period_us is None or period_us == self.period_checked_us:
+            return
+        self.period_checked_us = period_us
+        from ..scene import Scene
+
+        scene = Scene.from_dict(self.info["scene"], source=f"{port_name} [scene]")
+        try:
+            check_sample_period(period_us * 1e-6, scene,
+                                f"{port_name}: the device's sample period (info frame)")
+        except CaptureError as exc:
+            raise DevicePeriodError(f"{exc}; set the device to the scene's period") from None
+
+
+def _read_until_covered(port: serial.SerialBase, run: _Run, silent_timeout_s: float,
+                        chunk_bytes: int) -> None:
+    last_data = time.monotonic()
+    while not run.covered_all():
+        try:
+            # Whatever has arrived (at least one byte, or the read timeout): lowest
+            # latency, and a backlog comes back as one big chunk, which the parser
+            # handles fastest, so it catches up exactly when it falls behind.
+            chunk = port.read(min(chunk_bytes, max(1, port.in_waiting)))
+        except (serial.SerialException, OSError) as exc:
+            raise DeviceGoneError(f"{port.port}: device gone ({exc})") from exc
+        now = time.monotonic()
+        if not chunk:
+            if now - last_data > silent_timeout_s:
+                raise DeviceSilentError(
+                    f"{port.port}: device silent for {silent_timeout_s} s (the port is "
+                    "open: is the firmware streaming?)"
+                )
+            continue
+        last_data = now
+        run.writer.write_wire(chunk)  # in the kernel before it is parsed: survives a kill
+        cols = run.parser.feed(chunk)
+        run.check_period(port.port)
+        run.add(cols)
 
 
 def _note(writer: CaptureWriter, stats: LinkStats, complete: bool) -> None:

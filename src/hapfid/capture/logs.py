@@ -97,6 +97,7 @@ __all__ = [
     "FLAG_SATURATED",
     "FLAG_SEQ_RESET",
     "PARTIAL_SUFFIX",
+    "PERIOD_RTOL",
     "WIRE_SUFFIX",
     "Capture",
     "CaptureError",
@@ -104,6 +105,7 @@ __all__ = [
     "capture_schema",
     "check_scene_binding",
     "check_same_scene",
+    "check_sample_period",
     "finalize_partial",
     "read_capture",
     "wire_journal_path",
@@ -118,6 +120,11 @@ WIRE_SUFFIX = ".wire" + PARTIAL_SUFFIX
 FILE_MODE = 0o644
 #: Rows per parquet row group, in seconds of capture.
 ROW_GROUP_S = 10.0
+#: Clock tolerance of the sample-period binding: a capture's period may differ from its scene's
+#: by this fraction (the whole-run spacing check's 0.1 %), or by half a microsecond (an info
+#: frame's resolution), whichever is larger (decision 0167).
+PERIOD_RTOL = 1e-3
+PERIOD_ATOL_S = 0.5e-6
 
 #: Device/simulator bit: the actuator command was clipped (saturation).
 FLAG_SATURATED = 1 << 0
@@ -529,21 +536,24 @@ def _classify_tail(raw: bytes, offset: int, schema: pa.Schema) -> dict[str, Any]
     return {"torn_bytes": len(raw) - offset}
 
 
-def _replay_wire(wire: Path, schema: pa.Schema, n_samples: int | None) -> tuple[pa.Table, dict]:
+def _replay_wire(wire: Path, schema: pa.Schema,
+                 info: Mapping[str, Any]) -> tuple[pa.Table, dict]:
     """The rows a fresh parser makes of a wire journal (as the recording kept them)."""
-    from .protocol import FrameParser
+    from .protocol import FrameParser, run_rows
 
-    parser = FrameParser()
+    parser = FrameParser(expected_period_us=round(float(info["sample_period_s"]) * 1e6))
     parts = []
     with open(wire, "rb") as f:
         while chunk := f.read(1 << 20):
             parts.append(parser.feed(chunk))
     parts.append(parser.finish())
     cols = {name: np.concatenate([p[name] for p in parts]) for name in COLUMNS}
-    if n_samples is not None and len(cols["seq"]):
-        keep = cols["seq"].astype(np.int64) - int(cols["seq"][0]) < n_samples
-        cols = {k: v[keep] for k, v in cols.items()}
-    return _table(cols, schema), parser.stats.as_dict()
+    n = info.get("n_samples")
+    if n is not None:
+        cols = run_rows(cols, int(cols["seq"][0]) if len(cols["seq"]) else 0, int(n),
+                        parser.stats)
+    stats = dict(parser.stats.as_dict(), unaccounted_bytes=parser.stats.unaccounted_bytes())
+    return _table(cols, schema), stats
 
 
 def _recover(path: Path) -> tuple[pa.Table, dict[str, Any]]:
@@ -557,8 +567,7 @@ def _recover(path: Path) -> tuple[pa.Table, dict[str, Any]]:
     info = metadata["capture"]
     journal: dict[str, Any] = {"frames_journal_rows": table.num_rows, **problem}
     if wire.is_file():
-        n = info.get("n_samples")
-        replay, stats = _replay_wire(wire, table.schema, int(n) if n is not None else None)
+        replay, stats = _replay_wire(wire, table.schema, info)
         prefix = replay.slice(0, table.num_rows)
         if replay.num_rows < table.num_rows or not prefix.equals(table):
             raise CaptureError(
@@ -595,7 +604,8 @@ def finalize_partial(partial: str | Path, info: Mapping[str, Any] | None = None)
     """Convert a ``.partial`` journal to its ``.parquet`` (no overwrite) and remove it.
 
     The wire journal beside it, if any, is replayed and checked first (see the module's
-    "Crash safety"), and removed with it.
+    "Crash safety"), and removed with it when every one of its bytes is in a row or a counted
+    fault (else it is kept beside the capture, with a :class:`JournalWarning`).
 
     Parameters
     ----------
@@ -622,10 +632,22 @@ def finalize_partial(partial: str | Path, info: Mapping[str, Any] | None = None)
     if info is not None:
         metadata["capture"] = {**dict(info), "journal": metadata["capture"]["journal"]}
     target = partial.with_suffix("")
+    journal = metadata["capture"]["journal"]
+    link = journal.get("link")
+    # The wire journal goes only when its every byte is in a row or a counted fault: what
+    # the parser did not account for stays on disk beside the capture (decision 0166).
+    unaccounted = link["unaccounted_bytes"] if link else 0
+    if unaccounted:
+        journal["wire_kept"] = wire_journal_path(partial).name
     schema = capture_schema(metadata)
     _write_parquet(table.cast(schema), target, metadata)
     partial.unlink()
-    wire_journal_path(partial).unlink(missing_ok=True)
+    if unaccounted:
+        warnings.warn(f"{target}: {unaccounted} bytes of its wire journal are in no row nor "
+                      f"counted fault; kept {wire_journal_path(partial)} (report it)",
+                      JournalWarning, stacklevel=2)
+    else:
+        wire_journal_path(partial).unlink(missing_ok=True)
     return target
 
 
@@ -701,13 +723,47 @@ def _differences(a: Any, b: Any, path: str = "") -> list[str]:
     return [] if a == b else [f"{path} (capture {short_repr(a)}, scene {short_repr(b)})"]
 
 
+def check_sample_period(period_s: float, scene: Scene, what: str) -> None:
+    """Refuse a sample period that is not the scene's, within the clock tolerance.
+
+    The tolerance is :data:`PERIOD_RTOL` of the scene's period or :data:`PERIOD_ATOL_S`,
+    whichever is larger.
+
+    Parameters
+    ----------
+    period_s : float
+        The period a capture, a log or a device claims, in s.
+    scene : Scene
+        The scene it is bound to (its ``render.sample_period_s``).
+    what : str
+        Names the claim and its source in the message (``"path: metadata
+        capture.sample_period_s"``).
+
+    Raises
+    ------
+    CaptureError
+        Naming both periods, the tolerance and the fix.
+
+    """
+    T = scene.sample_period_s
+    if abs(period_s - T) > max(PERIOD_RTOL * T, PERIOD_ATOL_S):
+        raise CaptureError(
+            f"{what} = {period_s:.9g} s is not scene {scene.name!r}'s sample period "
+            f"(render.sample_period_s = {T:.9g} s, clock tolerance {PERIOD_RTOL:.1%}): a run "
+            "at another rate is another condition; capture or import it against a scene with "
+            "its period"
+        )
+
+
 def check_scene_binding(capture: Capture, scene: Scene) -> None:
-    """Refuse a capture that was not made with ``scene`` (its name and content).
+    """Refuse a capture that was not made with ``scene`` (its name, content and period).
 
     A capture records the scene it was made with (``capture.scene``, ``scene_name``,
-    ``scene_sha256``). It belongs to ``scene`` when the names agree and so does every field
-    but the free-text ``description``: a capture of another condition copied into this
-    condition's folder is refused, as is one made before the scene was changed.
+    ``scene_sha256``) and its sample period. It belongs to ``scene`` when the names agree,
+    so does every field but the free-text ``description``, and its period is the scene's
+    (:func:`check_sample_period`): a capture of another condition copied into this
+    condition's folder is refused, as is one made before the scene was changed or one logged
+    at another rate.
 
     Parameters
     ----------
@@ -719,7 +775,7 @@ def check_scene_binding(capture: Capture, scene: Scene) -> None:
     Raises
     ------
     CaptureError
-        Naming the file, the two scenes and the differing fields.
+        Naming the file, the two scenes and the differing fields (or the two periods).
 
     """
     where = str(capture.path or "<capture>")
@@ -737,6 +793,8 @@ def check_scene_binding(capture: Capture, scene: Scene) -> None:
             f"{where}: captured with a different version of scene {scene.name!r}: {shown}; "
             "re-capture it with the current scene, or restore the scene it was made with"
         )
+    check_sample_period(capture.sample_period_s, scene,
+                        f"{where}: metadata capture.sample_period_s")
 
 
 def check_same_scene(captures: Sequence[Capture]) -> None:

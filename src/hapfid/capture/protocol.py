@@ -28,16 +28,32 @@ longer complete (a corrupted length byte) are rescanned, so a valid frame behind
 Sequence anomalies
 ------------------
 A frame that passes the CRC can still be wrong: a CRC-16 collision (1 in 65 536 corrupted
-frames) or a device reset. A frame *fits* when its sequence step is 1 or more (a gap) and,
-once the sample period is known from an info frame, its timestamp step agrees with the
-sequence step (within one period plus half the step's span, so a late tick fits; without the
-period: a step of at most :data:`MAX_UNTIMED_GAP`). A frame that does not fit is held
-back: if the next frame fits the sequence before it, the held frame was an outlier and is
-discarded (``seq_anomalies``); a byte-identical repeat is discarded as a duplicate
-(``duplicates``); if :data:`RESYNC_CONFIRM` consecutive frames follow the held one, the
-device restarted its sequence: the parser resynchronises (``seq_resets``), continues the
-host's sequence and time by one sample and marks the first frame with ``FLAG_SEQ_RESET``.
-Either way the run goes on; one frame never ends it.
+frames), a duplicate or a device reset. A frame *fits* after another when its sequence step is
+1 or more (a gap) and, once the sample period is known (from an info frame, or the period the
+host expects from its scene), its timestamp step agrees with the sequence step (within one
+period plus half the step's span, so a late tick fits; without a period: a step of at most
+:data:`MAX_UNTIMED_GAP`). A frame that continues the one before by one step is kept at once.
+Any other frame *breaks* the sequence and is held, with the frames after it, until they decide
+it (the rules, applied to the oldest held frame ``x`` and the first later frame ``y`` that fits
+after ``x`` or after the last kept frame):
+
+* ``x`` fits after the last kept frame and ``y`` after ``x``: ``x`` lies between them and is kept
+  (a gap: ``dropped``, ``gaps``);
+* ``y`` fits after the last kept frame, ``x`` does not lie between them: ``x`` was an outlier
+  (a collision) and is discarded (``seq_anomalies``);
+* ``y`` fits after ``x`` only: ``x`` starts a new sequence; once :data:`RESYNC_CONFIRM` frames
+  in a row confirm it the device restarted (``seq_resets``): the host's sequence and time go on
+  by one sample and ``x`` is marked ``FLAG_SEQ_RESET``.
+
+The run's first frame is held the same way (kept once a frame fits after it, discarded when
+the frames after it agree with each other and not with it), so a collision at frame 0 is not
+a restart. A byte-identical repeat is discarded as a duplicate (``duplicates``). At the end
+of input (:meth:`FrameParser.finish`) and when more than :data:`MAX_HELD` frames are held, the
+oldest held frame is kept if it fits after the last kept one, taken as a restart if at least
+two frames continue it, and discarded otherwise. So no frame is ever passed on before the
+frames after it could refute it, an intact frame is never discarded, and one frame never ends
+a run; two faults within a few frames of each other can still be indistinguishable from a
+genuine gap (a crafted frame that fits every neighbour is a genuine frame to any parser).
 """
 
 from __future__ import annotations
@@ -54,6 +70,7 @@ __all__ = [
     "FRAME_INFO",
     "FRAME_SAMPLE",
     "INFO_MAX",
+    "MAX_HELD",
     "MAX_UNTIMED_GAP",
     "RESYNC_CONFIRM",
     "SAMPLE_DTYPE",
@@ -64,6 +81,7 @@ __all__ = [
     "crc16",
     "encode_info",
     "encode_samples",
+    "run_rows",
 ]
 
 SYNC = b"\xa5\x5a"
@@ -76,6 +94,8 @@ SAMPLE_FRAME_BYTES = 4 + SAMPLE_PAYLOAD + 2
 RESYNC_CONFIRM = 3
 #: Largest sequence step accepted as lost frames while the sample period is unknown.
 MAX_UNTIMED_GAP = 1000
+#: Frames held at most before the oldest is decided without more evidence (bounds memory).
+MAX_HELD = 64
 #: One sample frame as laid out on the wire.
 SAMPLE_DTYPE = np.dtype(
     [
@@ -169,6 +189,8 @@ class LinkStats:
         Sample frames with a good CRC.
     info_frames : int
         Info frames with a good CRC.
+    info_bytes : int
+        Bytes of those info frames.
     bytes_received : int
         Every byte fed to the parser.
     bytes_skipped : int
@@ -187,6 +209,10 @@ class LinkStats:
         Byte-identical repeats of the previous frame, discarded.
     seq_resets : int
         Device restarts of the sequence the parser resynchronised to.
+    frames_after_run : int
+        Frames kept by the parser but past the run's ``n_samples`` (the rest of the last
+        chunk a recorder read: the device streams on), counted and not written
+        (:func:`run_rows`).
     firmware : str or None
         Firmware identifier from the last info frame, None before the first one.
     sample_period_us : int or None
@@ -196,6 +222,7 @@ class LinkStats:
 
     frames: int = 0
     info_frames: int = 0
+    info_bytes: int = 0
     bytes_received: int = 0
     bytes_skipped: int = 0
     resyncs: int = 0
@@ -205,6 +232,7 @@ class LinkStats:
     seq_anomalies: int = 0
     duplicates: int = 0
     seq_resets: int = 0
+    frames_after_run: int = 0
     firmware: str | None = None
     sample_period_us: int | None = None
 
@@ -212,12 +240,55 @@ class LinkStats:
         """Plain mapping (for metadata and summaries)."""
         return asdict(self)
 
+    def unaccounted_bytes(self) -> int:
+        """Received bytes that are in no frame kept, counted as a fault, nor discarded.
+
+        Zero after :meth:`FrameParser.finish` when every byte is accounted for: in a kept
+        frame, an info frame, a duplicate or an outlier frame, or among the skipped bytes
+        (CRC errors included).
+        """
+        frames = self.frames + self.duplicates + self.seq_anomalies
+        return (self.bytes_received - self.bytes_skipped - self.info_bytes
+                - SAMPLE_FRAME_BYTES * frames)
+
+
+def run_rows(cols: dict[str, np.ndarray], first_seq: int, n_samples: int,
+             stats: LinkStats) -> dict[str, np.ndarray]:
+    """The rows of ``cols`` within a run of ``n_samples`` from ``first_seq``; the rest counted.
+
+    Parameters
+    ----------
+    cols : dict
+        Columns as :meth:`FrameParser.feed` returns them.
+    first_seq : int
+        The host sequence number of the run's first frame.
+    n_samples : int
+        Sample periods in the run.
+    stats : LinkStats
+        Its ``frames_after_run`` counts the frames past the run.
+
+    """
+    keep = cols["seq"].astype(np.int64) - first_seq < n_samples
+    stats.frames_after_run += int(keep.size - keep.sum())
+    return cols if keep.all() else {k: v[keep] for k, v in cols.items()}
+
+
+_ACCEPT, _DISCARD, _RESET, _WAIT = "accept", "discard", "reset", "wait"
+
 
 @dataclass
 class FrameParser:
-    """Incremental parser: ``feed(chunk)`` returns the chunk's complete sample frames.
+    """Incremental parser: ``feed(chunk)`` returns the chunk's decided sample frames.
 
-    Sequence numbers and timestamps are unwrapped across calls; ``stats`` accumulates.
+    Sequence numbers and timestamps are unwrapped across calls; ``stats`` accumulates. A frame
+    that breaks the sequence is returned only once the frames after it decided it (see the
+    module docstring), so a frame may come out of a later :meth:`feed` or of :meth:`finish`.
+
+    Parameters
+    ----------
+    expected_period_us : int, optional
+        The sample period the host expects (the scene's), used to check timestamps until an
+        info frame announces the device's own.
 
     Attributes
     ----------
@@ -226,6 +297,7 @@ class FrameParser:
 
     """
 
+    expected_period_us: int | None = None
     stats: LinkStats = field(default_factory=LinkStats)
     _buf: bytearray = field(default_factory=bytearray)
     _skipping: bool = False
@@ -237,17 +309,20 @@ class FrameParser:
     _last_raw: bytes = b""
     _pending: list = field(default_factory=list)
 
+    @property
+    def holding(self) -> bool:
+        """Whether frames are held until the frames after them decide them."""
+        return bool(self._pending)
+
     def finish(self) -> dict[str, np.ndarray]:
-        """End of input: rescan what was held back and decide held frames; returns columns.
+        """End of input: rescan what was held back and decide every held frame; columns.
 
         Bytes waiting for a frame that can no longer complete are rescanned one byte on (a
-        valid frame behind a corrupted length byte is kept); frames held for a sequence
-        anomaly that was never confirmed are discarded and counted.
+        valid frame behind a corrupted length byte is kept). A held frame that fits the
+        sequence before it is kept, as are two or more frames of a new sequence (a restart);
+        a held frame that fits neither is discarded and counted (``seq_anomalies``).
         """
-        cols = self.feed(b"", final=True)
-        self.stats.seq_anomalies += len(self._pending)
-        self._pending.clear()
-        return cols
+        return self.feed(b"", final=True)
 
     def feed(self, chunk: bytes, final: bool = False) -> dict[str, np.ndarray]:
         """Parse ``chunk`` (with whatever was left over) into capture columns.
@@ -255,59 +330,60 @@ class FrameParser:
         Parameters
         ----------
         chunk : bytes
-            Bytes as received.
+            Bytes as read from the link, cut anywhere (frames may span chunks).
         final : bool
             No more bytes will come (see :meth:`finish`).
-        chunk : bytes
-            Bytes as read from the link, cut anywhere (frames may span chunks).
 
         Returns
         -------
         dict
-            :data:`hapfid.capture.logs.COLUMNS` arrays of the complete sample frames, in order;
-            ``time_s`` is the device timestamp relative to the run's first frame.
+            :data:`hapfid.capture.logs.COLUMNS` arrays of the sample frames decided so far, in
+            order; ``time_s`` is the device timestamp relative to the run's first frame.
 
         """
         self.stats.bytes_received += len(chunk)
         buf = self._buf
         buf += chunk
+        starts, resync_before, pos = self._scan(buf, final)
+        raw = b"".join(buf[s : s + SAMPLE_FRAME_BYTES] for s in starts)
+        frames = np.frombuffer(raw, dtype=SAMPLE_DTYPE)
+        del buf[:pos]
+        parts = self._sequence(frames, np.array(resync_before, dtype=bool))
+        if final:
+            self._decide(parts, final=True)
+        if not parts:
+            return self._accept(frames[:0], np.zeros(0, np.int64), np.zeros(0, np.int64),
+                                np.zeros(0, bool), np.zeros(0, np.uint16))
+        return parts[0] if len(parts) == 1 else {
+            k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+    def _scan(self, buf: bytearray, final: bool) -> tuple[list[int], list[bool], int]:
+        """Offsets of the valid sample frames in ``buf``, their resync flags, bytes consumed."""
         starts: list[int] = []
         resync_before: list[bool] = []
-        pos = 0
-        n = len(buf)
+        pos, n = 0, len(buf)
         while True:
             cand = buf.find(SYNC, pos)
             if cand < 0:
                 # Keep a trailing 0xA5 (maybe half a sync word); the rest is garbage.
                 keep = n - 1 if n > pos and buf[n - 1] == SYNC[0] and not final else n
                 self._skip(keep - pos)
-                pos = keep
-                break
+                return starts, resync_before, keep
             if cand > pos:
                 self._skip(cand - pos)
-            if cand + 4 > n:
-                if final:
-                    self._skip(1)
-                    pos = cand + 1
-                    continue
-                pos = cand
-                break
-            kind, length = buf[cand + 2], buf[cand + 3]
+            if cand + 4 > n and not final:
+                return starts, resync_before, cand
+            kind, length = (buf[cand + 2], buf[cand + 3]) if cand + 4 <= n else (0, 0)
             valid_header = (kind == FRAME_SAMPLE and length == SAMPLE_PAYLOAD) or (
                 kind == FRAME_INFO and 4 <= length <= INFO_MAX
             )
-            if not valid_header:
+            end = cand + 4 + length + 2
+            if valid_header and end > n and not final:
+                return starts, resync_before, cand
+            if not valid_header or end > n:  # (at the end: a frame that can never complete)
                 self._skip(1)
                 pos = cand + 1
                 continue
-            end = cand + 4 + length + 2
-            if end > n:
-                if final:  # this frame can never complete: look for one inside it
-                    self._skip(1)
-                    pos = cand + 1
-                    continue
-                pos = cand
-                break
             body = buf[cand + 2 : end - 2]
             if crc16(body) != int.from_bytes(buf[end - 2 : end], "little"):
                 self.stats.crc_errors += 1
@@ -321,11 +397,8 @@ class FrameParser:
                 self._resync_pending = False
             else:
                 self._info(bytes(body[2:]))
+                self.stats.info_bytes += end - cand
             pos = end
-        raw = b"".join(buf[s : s + SAMPLE_FRAME_BYTES] for s in starts)
-        frames = np.frombuffer(raw, dtype=SAMPLE_DTYPE)
-        del buf[:pos]
-        return self._columns(frames, np.array(resync_before, dtype=bool))
 
     def _skip(self, count: int) -> None:
         if count <= 0:
@@ -342,31 +415,128 @@ class FrameParser:
         self.stats.firmware = payload[4:].decode("ascii", errors="replace")
 
     # --- sequence -------------------------------------------------------------------------
+    @property
+    def _period_us(self) -> int | None:
+        """The period timestamps are checked against: the device's, else the expected one."""
+        return self.stats.sample_period_us or self.expected_period_us
+
     def _fits(self, step: np.ndarray, dts: np.ndarray) -> np.ndarray:
-        """Whether frames with these steps (from the last kept frame) continue the sequence."""
-        ok = step >= 1
-        period = self.stats.sample_period_us
+        """Whether frames with these steps (from the frame before) continue the sequence."""
+        ok = (step >= 1) & (step < 32768)
+        period = self._period_us
         if period:  # a late tick (up to 1.5 periods) fits; a collision's jump does not
             return ok & (np.abs(dts - step * period) <= period * (1.0 + step / 2))
         return ok & (step <= MAX_UNTIMED_GAP)
 
-    def _steps(self, wire_seq: np.ndarray, wire_ts: np.ndarray) -> tuple[np.ndarray, ...]:
-        steps = np.diff(wire_seq, prepend=self._last_seq) % 65536
-        dts = np.diff(wire_ts, prepend=self._last_ts) % 2**32
+    def _fits_one(self, a: tuple[int, int] | None, b: tuple[int, int]) -> bool:
+        """Whether a frame ``b`` can follow ``a`` (``(seq, timestamp_us)`` pairs)."""
+        if a is None:
+            return False
+        step, dts = (b[0] - a[0]) % 65536, (b[1] - a[1]) % 2**32
+        return bool(self._fits(np.array([step]), np.array([dts]))[0])
+
+    def _sequence(self, frames: np.ndarray, resync: np.ndarray) -> list[dict[str, np.ndarray]]:
+        """Columns of the frames decided: runs that continue at once, the rest one by one."""
+        parts: list[dict[str, np.ndarray]] = []
+        i = 0
+        while i < frames.size:
+            run = self._run_length(frames[i:]) if not self._pending else 0
+            if run:
+                steps, dts = self._steps(frames[i : i + run])
+                parts.append(self._accept(frames[i : i + run], steps, dts, resync[i : i + run],
+                                          np.zeros(run, np.uint16)))
+                i += run
+                continue
+            self._hold(frames[i], bool(resync[i]), parts)
+            i += 1
+        return parts
+
+    def _steps(self, frames: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        steps = np.diff(frames["seq"].astype(np.int64), prepend=self._last_seq) % 65536
+        dts = np.diff(frames["timestamp_us"].astype(np.int64), prepend=self._last_ts) % 2**32
         return steps, dts
 
-    def _columns(self, frames: np.ndarray, resync: np.ndarray) -> dict[str, np.ndarray]:
-        wire_seq = frames["seq"].astype(np.int64)
-        wire_ts = frames["timestamp_us"].astype(np.int64)
-        if frames.size and self._last_seq is None:  # the run's first frame: time 0
-            self._last_seq, self._last_seq_full = int(wire_seq[0]) - 1, int(wire_seq[0]) - 1
-            period = self.stats.sample_period_us or 0
-            self._last_ts, self._last_ts_full = int(wire_ts[0]) - period, -period
-        if frames.size and not self._pending:
-            steps, dts = self._steps(wire_seq, wire_ts)
-            if np.all(self._fits(steps, dts)):
-                return self._accept(frames, steps, dts, resync, np.zeros(frames.size, np.uint16))
-        return self._columns_held(frames, resync)
+    def _run_length(self, frames: np.ndarray) -> int:
+        """How many leading frames are decided at once: each one continues the frame before
+        by one step, or fits after it and the frame after it fits after it (a gap)."""
+        if self._last_seq is None:
+            return 0
+        steps, dts = self._steps(frames)
+        fits = self._fits(steps, dts)
+        ok = fits & ((steps == 1) | np.r_[fits[1:], False])
+        return int(np.argmin(ok)) if not ok.all() else frames.size
+
+    def _hold(self, frame: np.void, resync: bool, parts: list) -> None:
+        """Hold a frame that breaks the sequence (or follows one) and decide what it can."""
+        before = self._pending[-1][0].tobytes() if self._pending else self._last_raw
+        if frame.tobytes() == before:
+            self.stats.duplicates += 1
+            return
+        self._pending.append((frame.copy(), resync))
+        self._decide(parts, final=False)
+
+    def _decide(self, parts: list, final: bool) -> None:
+        """Decide held frames, oldest first, while the frames after them allow it."""
+        while self._pending:
+            verdict = self._verdict(final)
+            if verdict == _WAIT:
+                return
+            frame, resync = self._pending.pop(0)
+            if verdict == _DISCARD:
+                self.stats.seq_anomalies += 1
+                continue
+            parts.append(self._accept_one(frame, resync, reset=verdict == _RESET))
+
+    def _verdict(self, final: bool) -> str:
+        """What the held frames say of the oldest one, ``x`` (the module docstring's rules)."""
+        held = [(int(f["seq"]), int(f["timestamp_us"])) for f, _ in self._pending]
+        x = held[0]
+        last = None if self._last_seq is None else (self._last_seq, self._last_ts)
+        x_fits = last is None or self._fits_one(last, x)
+        if last is not None and x_fits and (x[0] - last[0]) % 65536 == 1:
+            return _ACCEPT  # x continues the sequence: nothing to decide
+        for j, y in enumerate(held[1:], start=1):
+            y_after_x = self._fits_one(x, y)
+            if y_after_x and x_fits:
+                return _ACCEPT  # x lies between the frame before and the one after
+            # y continues the sequence before x (at the run's start: y's own successor
+            # continues y), and x does not lie between them: x is an outlier
+            before = (self._fits_one(last, y) if last is not None
+                      else j + 1 < len(held) and self._fits_one(y, held[j + 1]))
+            if before:
+                return _DISCARD
+            if y_after_x:  # x starts a new sequence: a device restart, once confirmed
+                return _RESET if self._chain(held) >= RESYNC_CONFIRM else _WAIT
+            # y fits neither: an outlier itself, decided once x is
+        if not (final or len(held) > MAX_HELD):
+            return _WAIT
+        if x_fits:
+            return _ACCEPT
+        return _RESET if self._chain(held) >= 2 else _DISCARD
+
+    def _chain(self, held: list[tuple[int, int]]) -> int:
+        """Frames in a row (outliers skipped) that continue the first held frame."""
+        count, head = 1, held[0]
+        for frame in held[1:]:
+            if self._fits_one(head, frame):
+                count, head = count + 1, frame
+        return count
+
+    def _accept_one(self, frame: np.void, resync: bool, reset: bool) -> dict[str, np.ndarray]:
+        """Columns of one decided frame; the run's first one starts it at time 0."""
+        one = frame.reshape(1)
+        extra = np.zeros(1, np.uint16)
+        if self._last_seq is None or reset:
+            period = self._period_us or 0
+            if self._last_seq is None:  # the run's first frame: its own seq, time 0
+                self._last_seq_full, self._last_ts_full = int(frame["seq"]) - 1, -period
+            else:  # a restart: continue the host's sequence and time by one sample
+                self.stats.seq_resets += 1
+                extra[0] = FLAG_SEQ_RESET | FLAG_RESYNC_BEFORE
+            self._last_seq = (int(frame["seq"]) - 1) % 65536
+            self._last_ts = (int(frame["timestamp_us"]) - period) % 2**32
+        steps, dts = self._steps(one)
+        return self._accept(one, steps, dts, np.array([resync]), extra)
 
     def _accept(self, frames: np.ndarray, steps: np.ndarray, dts: np.ndarray,
                 resync: np.ndarray, extra: np.ndarray) -> dict[str, np.ndarray]:
@@ -395,49 +565,3 @@ class FrameParser:
             "force_command_N": frames["force_command_N"].astype(np.float64),
             "flags": flags,
         }
-
-    def _columns_held(self, frames: np.ndarray, resync: np.ndarray) -> dict[str, np.ndarray]:
-        """Frame by frame, holding frames that do not fit (see the module docstring)."""
-        parts = []
-        for frame, res in zip(frames, resync, strict=True):
-            one = frame.reshape(1)
-            seq, ts = np.int64(frame["seq"]), np.int64(frame["timestamp_us"])
-            step, dts = self._steps(np.array([seq]), np.array([ts]))
-            if self._fits(step, dts)[0]:
-                self.stats.seq_anomalies += len(self._pending)
-                self._pending.clear()
-                parts.append(self._accept(one, step, dts, np.array([res]), np.zeros(1, np.uint16)))
-                continue
-            if step[0] == 0 and frame.tobytes() == self._last_raw and not self._pending:
-                self.stats.duplicates += 1
-                continue
-            if self._pending:
-                prev = self._pending[-1][0]
-                p_step = (seq - int(prev["seq"])) % 65536
-                p_dts = (ts - int(prev["timestamp_us"])) % 2**32
-                period = self.stats.sample_period_us
-                if p_step == 1 and (not period or abs(p_dts - period) <= 1.5 * period):
-                    self._pending.append((frame.copy(), bool(res)))
-                    if len(self._pending) >= RESYNC_CONFIRM:
-                        parts.append(self._resync())
-                    continue
-                self.stats.seq_anomalies += len(self._pending)
-                self._pending.clear()
-            self._pending.append((frame.copy(), bool(res)))
-        if not parts:
-            return self._accept(frames[:0], np.zeros(0, np.int64), np.zeros(0, np.int64),
-                                np.zeros(0, bool), np.zeros(0, np.uint16))
-        return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-
-    def _resync(self) -> dict[str, np.ndarray]:
-        """The device restarted its sequence: continue the host's by one sample."""
-        held = np.array([f for f, _ in self._pending], dtype=SAMPLE_DTYPE)
-        res = np.array([r for _, r in self._pending], dtype=bool)
-        self._pending.clear()
-        self.stats.seq_resets += 1
-        period = self.stats.sample_period_us or 0
-        steps = np.ones(held.size, dtype=np.int64)
-        dts = np.r_[period, np.diff(held["timestamp_us"].astype(np.int64)) % 2**32]
-        extra = np.zeros(held.size, np.uint16)
-        extra[0] = FLAG_SEQ_RESET | FLAG_RESYNC_BEFORE
-        return self._accept(held, steps, dts, res, extra)

@@ -30,7 +30,8 @@ def _import(parser: argparse.ArgumentParser) -> Runner:
                         help="field=source pairs: time=...,position=...,force=...,command=...")
     parser.add_argument("--units", default="", help="field=unit pairs (default SI)")
     parser.add_argument("--sample-period", type=float, default=None,
-                        help="the log's sample period in s (default: the scene's)")
+                        help="the log's sample period in s (default: the scene's; it must be "
+                        "the scene's within 0.1 %%)")
     parser.add_argument("--run", help="run name (default import-{file stem})")
     parser.add_argument("--out-dir", default=None, help="default data/captures/{scene}")
     parser.add_argument("--allow-gaps", action="store_true",

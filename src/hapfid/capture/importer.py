@@ -314,8 +314,9 @@ def import_log(
     ------
     CaptureError
         If the file cannot be read, a mapped column is missing or not numeric, a unit is
-        unknown, the sample period is not the scene's, or the capture validation refuses the data (the message names the source
-        file, the mapping and the problem); nothing is left behind.
+        unknown, the sample period is not the scene's, or the capture validation refuses the
+        data (the message names the source file, the mapping and the problem); nothing is
+        left behind.
     SceneError
         If the scene is invalid.
     """

@@ -194,7 +194,8 @@ def record_run(
     included, so a lossy link does not run over) and no frame is held for the frames after
     it to decide (:class:`~.protocol.FrameParser`): every frame of the run is kept; frames
     past it (the rest of the last chunk read) are counted in ``frames_after_run``. A device
-    that falls silent or goes away once the frames received cover the run ends it complete. ``progress(k)`` is called with the number of new frames after each chunk.
+    that falls silent or goes away once the frames received cover the run ends it complete.
+    ``progress(k)`` is called with the number of new frames after each chunk.
 
     Parameters
     ----------

@@ -457,8 +457,11 @@ class FrameParser:
         return steps, dts
 
     def _run_length(self, frames: np.ndarray) -> int:
-        """How many leading frames are decided at once: each one continues the frame before
-        by one step, or fits after it and the frame after it fits after it (a gap)."""
+        """How many leading frames are decided at once.
+
+        Each continues the frame before by one step, or fits after it with the next frame
+        fitting after it (a gap).
+        """
         if self._last_seq is None:
             return 0
         steps, dts = self._steps(frames)

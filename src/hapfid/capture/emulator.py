@@ -4,8 +4,11 @@ It stands in for the firmware so the serial link is tested end to end without ha
 over a real pseudo-terminal (:meth:`DeviceEmulator.open_pty`, the host opens the slave path
 as it would ``/dev/ttyACM0``) or over pyserial's ``loop://`` (:meth:`DeviceEmulator.stream`
 into the port object). It injects the faults a real link has: garbage bytes, frames with a
-corrupted byte (CRC errors), dropped frames, stalls and a disconnect, and reports exactly
-what it injected so tests can hold the host to it.
+corrupted byte (CRC errors), dropped frames, duplicates, frames with a valid CRC and a
+wrong sequence number (collisions), a device restart, stalls and a disconnect, and reports
+exactly what it injected so tests can hold the host to it. Like a device, it does not stop
+at the run's last sample: :data:`TAIL_FRAMES` more frames follow (the host counts them in
+``frames_after_run``), so a fault on the run's last frames is decided like any other.
 """
 
 from __future__ import annotations
@@ -24,13 +27,23 @@ import numpy as np
 from .. import __version__
 from ..scene import Scene
 from ..simulation import simulate
-from .protocol import SAMPLE_FRAME_BYTES, SYNC, crc16, encode_info, encode_samples
+from .protocol import (
+    RESYNC_CONFIRM,
+    SAMPLE_FRAME_BYTES,
+    SYNC,
+    crc16,
+    encode_info,
+    encode_samples,
+)
 
-__all__ = ["EMULATOR_FIRMWARE", "DeviceEmulator", "EmulatorReport", "Faults"]
+__all__ = ["EMULATOR_FIRMWARE", "TAIL_FRAMES", "DeviceEmulator", "EmulatorReport", "Faults"]
 
 #: The firmware identifier the emulator announces in its info frames.
 EMULATOR_FIRMWARE = f"hapfid-emulator/{__version__}"
 _MEAN_BURST = 4.5  # garbage bursts are 1-8 bytes long
+#: Frames streamed after the run (a device streams on until it is switched off): enough for
+#: the host to decide a fault on the run's last frames (a restart needs three in a row).
+TAIL_FRAMES = 2 * RESYNC_CONFIRM + 2
 
 
 @dataclass(frozen=True)
@@ -54,6 +67,14 @@ class Faults:
     collisions : tuple of int
         Frames sent with a wrong sequence number and a matching CRC (a CRC-16 collision on
         a corrupted frame): the host cannot tell them by the CRC.
+    collision_jump : int
+        How far a collision moves the sequence number (wraps at 65536).
+    collision_clock : bool
+        A collision moves the timestamp by as many periods, so the frame's clock agrees with
+        its wrong sequence number.
+    first_info_at : int
+        The first info frame comes before this frame (0: before any sample); later ones
+        every ``info_every_s``.
     reset_at : int or None
         The device restarts at frame ``reset_at``: from there its sequence numbers and
         timestamps start again from 0.
@@ -70,6 +91,9 @@ class Faults:
     disconnect_at: int | None = None
     duplicates: tuple[int, ...] = ()
     collisions: tuple[int, ...] = ()
+    collision_jump: int = 20_000
+    collision_clock: bool = False
+    first_info_at: int = 0
     reset_at: int | None = None
     seed: int = 0
 
@@ -81,9 +105,9 @@ class EmulatorReport:
     Attributes
     ----------
     frames_total : int
-        Sample frames of the run, including those dropped on purpose.
+        Sample frames of the run, including those dropped on purpose (not the tail).
     frames_sent : int
-        Sample frames written to the link.
+        Sample frames of the run written to the link (intact or not; not the tail).
     info_frames : int
         Info frames (sample period, firmware id) written.
     garbage_bytes : int
@@ -99,7 +123,9 @@ class EmulatorReport:
     disconnected_after : int or None
         Frame count after which the emulator hung up, or None if it did not.
     sent_seq : list of int
-        Sequence numbers of the frames sent intact, in order.
+        Sequence numbers of the run's frames sent intact, in order.
+    tail_sent : int
+        Frames written after the run's last one.
 
     """
 
@@ -114,6 +140,7 @@ class EmulatorReport:
     collided: int = 0
     disconnected_after: int | None = None
     sent_seq: list[int] = field(default_factory=list, repr=False)
+    tail_sent: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         """Plain mapping, without the per-frame list."""
@@ -151,18 +178,22 @@ class DeviceEmulator:
         self.faults = faults or Faults()
         d = self.capture.data
         self.sample_period_us = round(scene.sample_period_s * 1e6)
-        wire_seq = d["seq"].to_numpy().astype(np.int64)
+        n = len(d)
+        wire_seq = np.arange(n + TAIL_FRAMES, dtype=np.int64)
         if self.faults.reset_at is not None:  # the device restarts: its counters from 0
             wire_seq = np.where(wire_seq >= self.faults.reset_at,
                                 wire_seq - self.faults.reset_at, wire_seq)
+        # The tail holds the last position with no force: samples past the run.
+        hold = lambda col: np.r_[col, np.full(TAIL_FRAMES, col[-1] if n else 0.0)]  # noqa: E731
         self.frames = encode_samples(
-            wire_seq, wire_seq * self.sample_period_us,
-            d["position_m"].to_numpy(), d["force_command_N"].to_numpy(),
-            d["force_exogenous_N"].to_numpy(), d["flags"].to_numpy(),
+            wire_seq, wire_seq * self.sample_period_us, hold(d["position_m"].to_numpy()),
+            np.r_[d["force_command_N"].to_numpy(), np.zeros(TAIL_FRAMES)],
+            np.r_[d["force_exogenous_N"].to_numpy(), np.zeros(TAIL_FRAMES)],
+            np.r_[d["flags"].to_numpy(), np.zeros(TAIL_FRAMES, np.uint16)],
         )
         self.info = encode_info(self.sample_period_us, EMULATOR_FIRMWARE)
         self.info_every = max(1, round(info_every_s / scene.sample_period_s))
-        self.report = EmulatorReport(frames_total=len(self.frames))
+        self.report = EmulatorReport(frames_total=n)
         self.started = threading.Event()
 
     def start(self) -> None:
@@ -174,12 +205,18 @@ class DeviceEmulator:
         self.started.set()
 
     def _payload(self, k: int, rng: np.random.Generator) -> bytes:
-        """The bytes sent for frame ``k``: info, garbage, then the (maybe corrupted) frame."""
+        """The bytes sent for frame ``k``: info, garbage, then the (maybe corrupted) frame.
+
+        Faults are injected into the run's frames only; the tail after it is sent clean.
+        """
         f, rep = self.faults, self.report
         out = b""
-        if k % self.info_every == 0:
+        if k == f.first_info_at or (k > f.first_info_at and k % self.info_every == 0):
             out += self.info
             rep.info_frames += 1
+        if k >= rep.frames_total:
+            rep.tail_sent += 1
+            return out + self.frames[k]
         p_burst = f.garbage_fraction * SAMPLE_FRAME_BYTES / _MEAN_BURST
         if p_burst and rng.random() < p_burst:
             burst = rng.integers(0, 256, int(rng.integers(1, 9)), dtype=np.uint8).tobytes()
@@ -195,9 +232,7 @@ class DeviceEmulator:
             frame = frame[:i] + bytes([frame[i] ^ 0xFF]) + frame[i + 1 :]
             rep.crc_errors += 1
         elif k in f.collisions:
-            wrong = (int.from_bytes(frame[4:6], "little") + 20_000) % 65536
-            body = frame[2:4] + wrong.to_bytes(2, "little") + frame[6:-2]
-            frame = SYNC + body + crc16(body).to_bytes(2, "little")
+            frame = self._collided(frame)
             rep.collided += 1
         else:
             rep.sent_seq.append(k)
@@ -206,6 +241,16 @@ class DeviceEmulator:
             frame = frame + frame
             rep.duplicated += 1
         return out + frame
+
+    def _collided(self, frame: bytes) -> bytes:
+        """The frame with its sequence number (and maybe clock) moved and a matching CRC."""
+        f = self.faults
+        seq = (int.from_bytes(frame[4:6], "little") + f.collision_jump) % 65536
+        ts = int.from_bytes(frame[6:10], "little")
+        if f.collision_clock:
+            ts = (ts + f.collision_jump * self.sample_period_us) % 2**32
+        body = frame[2:4] + seq.to_bytes(2, "little") + ts.to_bytes(4, "little") + frame[10:-2]
+        return SYNC + body + crc16(body).to_bytes(2, "little")
 
     def stream(
         self,
@@ -216,7 +261,8 @@ class DeviceEmulator:
         """Write the run through ``write``, paced at the device's rate unless not ``realtime``.
 
         Frames due since the last wake-up are written together, as a USB device batches
-        them. Returns when the run ends, ``stop`` is set, or the disconnect fault fires.
+        them. Returns after the run and its :data:`TAIL_FRAMES`, when ``stop`` is set, or
+        when the disconnect fault fires.
 
         Parameters
         ----------

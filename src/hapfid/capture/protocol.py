@@ -29,10 +29,11 @@ Sequence anomalies
 ------------------
 A frame that passes the CRC can still be wrong: a CRC-16 collision (1 in 65 536 corrupted
 frames), a duplicate or a device reset. A frame *fits* after another when its sequence step is
-1 or more (a gap) and, once the sample period is known (from an info frame, or the period the
-host expects from its scene), its timestamp step agrees with the sequence step (within one
-period plus half the step's span, so a late tick fits; without a period: a step of at most
-:data:`MAX_UNTIMED_GAP`). A frame that continues the one before by one step is kept at once.
+1 or more (a gap) and, once a sample period is known (from an info frame, the period the host
+expects from its scene, or else the device clock's last one-step tick), its timestamp step
+agrees with the sequence step (within one period plus half the step's span, so a late tick
+fits; without any period: a step of at most :data:`MAX_UNTIMED_GAP`). A frame that continues
+the one before (one step, its clock within half a period of one period on) is kept at once.
 Any other frame *breaks* the sequence and is held, with the frames after it, until they decide
 it (the rules, applied to the oldest held frame ``x`` and the first later frame ``y`` that fits
 after ``x`` or after the last kept frame):
@@ -307,6 +308,7 @@ class FrameParser:
     _last_seq_full: int = 0
     _last_ts_full: int = 0
     _last_raw: bytes = b""
+    _step_us: int | None = None
     _pending: list = field(default_factory=list)
 
     @property
@@ -344,11 +346,18 @@ class FrameParser:
         self.stats.bytes_received += len(chunk)
         buf = self._buf
         buf += chunk
-        starts, resync_before, pos = self._scan(buf, final)
+        starts, resync_before, infos, pos = self._scan(buf, final)
         raw = b"".join(buf[s : s + SAMPLE_FRAME_BYTES] for s in starts)
         frames = np.frombuffer(raw, dtype=SAMPLE_DTYPE)
+        resync = np.array(resync_before, dtype=bool)
         del buf[:pos]
-        parts = self._sequence(frames, np.array(resync_before, dtype=bool))
+        parts: list[dict[str, np.ndarray]] = []
+        done = 0
+        for at, payload in infos:  # an info frame counts from where it came in the stream
+            parts += self._sequence(frames[done:at], resync[done:at])
+            self._info(payload)
+            done = at
+        parts += self._sequence(frames[done:], resync[done:])
         if final:
             self._decide(parts, final=True)
         if not parts:
@@ -357,10 +366,15 @@ class FrameParser:
         return parts[0] if len(parts) == 1 else {
             k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
 
-    def _scan(self, buf: bytearray, final: bool) -> tuple[list[int], list[bool], int]:
-        """Offsets of the valid sample frames in ``buf``, their resync flags, bytes consumed."""
+    def _scan(self, buf: bytearray, final: bool) -> tuple[list[int], list[bool], list, int]:
+        """Where the valid frames in ``buf`` are, and how many bytes were consumed.
+
+        Returns the sample frames' offsets, their resync flags, the info frames (as ``(sample
+        frames before it, payload)``) and the bytes consumed.
+        """
         starts: list[int] = []
         resync_before: list[bool] = []
+        infos: list[tuple[int, bytes]] = []
         pos, n = 0, len(buf)
         while True:
             cand = buf.find(SYNC, pos)
@@ -368,18 +382,18 @@ class FrameParser:
                 # Keep a trailing 0xA5 (maybe half a sync word); the rest is garbage.
                 keep = n - 1 if n > pos and buf[n - 1] == SYNC[0] and not final else n
                 self._skip(keep - pos)
-                return starts, resync_before, keep
+                return starts, resync_before, infos, keep
             if cand > pos:
                 self._skip(cand - pos)
             if cand + 4 > n and not final:
-                return starts, resync_before, cand
+                return starts, resync_before, infos, cand
             kind, length = (buf[cand + 2], buf[cand + 3]) if cand + 4 <= n else (0, 0)
             valid_header = (kind == FRAME_SAMPLE and length == SAMPLE_PAYLOAD) or (
                 kind == FRAME_INFO and 4 <= length <= INFO_MAX
             )
             end = cand + 4 + length + 2
             if valid_header and end > n and not final:
-                return starts, resync_before, cand
+                return starts, resync_before, infos, cand
             if not valid_header or end > n:  # (at the end: a frame that can never complete)
                 self._skip(1)
                 pos = cand + 1
@@ -396,7 +410,7 @@ class FrameParser:
                 resync_before.append(self._resync_pending)
                 self._resync_pending = False
             else:
-                self._info(bytes(body[2:]))
+                infos.append((len(starts), bytes(body[2:])))
                 self.stats.info_bytes += end - cand
             pos = end
 
@@ -417,23 +431,43 @@ class FrameParser:
     # --- sequence -------------------------------------------------------------------------
     @property
     def _period_us(self) -> int | None:
-        """The period timestamps are checked against: the device's, else the expected one."""
-        return self.stats.sample_period_us or self.expected_period_us
+        """The period timestamps are checked against.
 
-    def _fits(self, step: np.ndarray, dts: np.ndarray) -> np.ndarray:
-        """Whether frames with these steps (from the frame before) continue the sequence."""
+        The device's (info frame), else the expected one, else the clock's last one-step tick.
+        """
+        return self.stats.sample_period_us or self.expected_period_us or self._step_us
+
+    def _fits(self, step: np.ndarray, dts: np.ndarray, tight: bool = False) -> np.ndarray:
+        """Whether frames with these steps (from the frame before) can follow it.
+
+        ``tight``: the clock within half a period of the steps' span, for a decision no later
+        frame confirms (the run's first frame, the end of input).
+        """
         ok = (step >= 1) & (step < 32768)
         period = self._period_us
         if period:  # a late tick (up to 1.5 periods) fits; a collision's jump does not
-            return ok & (np.abs(dts - step * period) <= period * (1.0 + step / 2))
+            slack = period / 2 if tight else period * (1.0 + step / 2)
+            return ok & (np.abs(dts - step * period) <= slack)
         return ok & (step <= MAX_UNTIMED_GAP)
 
-    def _fits_one(self, a: tuple[int, int] | None, b: tuple[int, int]) -> bool:
+    def _continues(self, step: np.ndarray, dts: np.ndarray) -> np.ndarray:
+        """Whether frames continue the frame before: one step, its clock half a period on."""
+        period = self._period_us
+        if period:
+            return (step == 1) & (np.abs(dts - period) <= period / 2)
+        return step == 1
+
+    def _fits_one(self, a: tuple[int, int] | None, b: tuple[int, int],
+                  tight: bool = False) -> bool:
         """Whether a frame ``b`` can follow ``a`` (``(seq, timestamp_us)`` pairs)."""
         if a is None:
             return False
         step, dts = (b[0] - a[0]) % 65536, (b[1] - a[1]) % 2**32
-        return bool(self._fits(np.array([step]), np.array([dts]))[0])
+        return bool(self._fits(np.array([step]), np.array([dts]), tight)[0])
+
+    def _continues_one(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
+        step, dts = (b[0] - a[0]) % 65536, (b[1] - a[1]) % 2**32
+        return bool(self._continues(np.array([step]), np.array([dts]))[0])
 
     def _sequence(self, frames: np.ndarray, resync: np.ndarray) -> list[dict[str, np.ndarray]]:
         """Columns of the frames decided: runs that continue at once, the rest one by one."""
@@ -466,7 +500,7 @@ class FrameParser:
             return 0
         steps, dts = self._steps(frames)
         fits = self._fits(steps, dts)
-        ok = fits & ((steps == 1) | np.r_[fits[1:], False])
+        ok = self._continues(steps, dts) | (fits & np.r_[fits[1:], False])
         return int(np.argmin(ok)) if not ok.all() else frames.size
 
     def _hold(self, frame: np.void, resync: bool, parts: list) -> None:
@@ -493,29 +527,51 @@ class FrameParser:
     def _verdict(self, final: bool) -> str:
         """What the held frames say of the oldest one, ``x`` (the module docstring's rules)."""
         held = [(int(f["seq"]), int(f["timestamp_us"])) for f, _ in self._pending]
-        x = held[0]
         last = None if self._last_seq is None else (self._last_seq, self._last_ts)
-        x_fits = last is None or self._fits_one(last, x)
-        if last is not None and x_fits and (x[0] - last[0]) % 65536 == 1:
+        if last is None and not self._period_us:  # the clock's tick from the held frames
+            ticks = [b[1] - a[1] for a, b in zip(held, held[1:], strict=False)
+                     if (b[0] - a[0]) % 65536 == 1 and 0 < (b[1] - a[1]) % 2**32 < 2**31]
+            self._step_us = ticks[0] % 2**32 if ticks else None
+        x = held[0]
+        if last is not None and self._continues_one(last, x):
             return _ACCEPT  # x continues the sequence: nothing to decide
-        for j, y in enumerate(held[1:], start=1):
+        if last is None:
+            return self._verdict_at_start(held, final)
+        x_fits = self._fits_one(last, x)
+        for y in held[1:]:
             y_after_x = self._fits_one(x, y)
             if y_after_x and x_fits:
                 return _ACCEPT  # x lies between the frame before and the one after
-            # y continues the sequence before x (at the run's start: y's own successor
-            # continues y), and x does not lie between them: x is an outlier
-            before = (self._fits_one(last, y) if last is not None
-                      else j + 1 < len(held) and self._fits_one(y, held[j + 1]))
-            if before:
+            if self._fits_one(last, y):  # y continues what x breaks: x is an outlier
                 return _DISCARD
             if y_after_x:  # x starts a new sequence: a device restart, once confirmed
                 return _RESET if self._chain(held) >= RESYNC_CONFIRM else _WAIT
             # y fits neither: an outlier itself, decided once x is
         if not (final or len(held) > MAX_HELD):
             return _WAIT
-        if x_fits:
-            return _ACCEPT
+        if self._fits_one(last, x, tight=(x[0] - last[0]) % 65536 != 1):
+            return _ACCEPT  # nothing after x refutes it, and its clock agrees with a gap
         return _RESET if self._chain(held) >= 2 else _DISCARD
+
+    def _verdict_at_start(self, held: list[tuple[int, int]], final: bool) -> str:
+        """Decide the run's first frame ``x`` by the first later frame ``y`` that relates.
+
+        ``x`` is kept once ``y`` fits after it (the clock within half a period), or once ``y``
+        and the frame after it agree and that frame fits after ``x`` too (the earlier of two
+        is kept); it is discarded once they agree without it.
+        """
+        if not self._period_us and len(held) < RESYNC_CONFIRM and not final:
+            return _WAIT  # no clock known yet: wait for its tick
+        x = held[0]
+        for j in range(1, len(held)):
+            y, z = held[j], held[j + 1] if j + 1 < len(held) else None
+            if self._fits_one(x, y, tight=True):
+                return _ACCEPT
+            if z is not None and self._fits_one(y, z, tight=True):
+                return _ACCEPT if self._fits_one(x, z, tight=True) else _DISCARD
+        if final or len(held) > MAX_HELD:
+            return _ACCEPT if len(held) == 1 else _DISCARD
+        return _WAIT
 
     def _chain(self, held: list[tuple[int, int]]) -> int:
         """Frames in a row (outliers skipped) that continue the first held frame."""
@@ -549,6 +605,8 @@ class FrameParser:
             seq = self._last_seq_full + np.cumsum(steps)
             ts = self._last_ts_full + np.cumsum(dts)
             gap = steps != 1
+            if not gap.all() and dts[~gap][-1]:
+                self._step_us = int(dts[~gap][-1])  # the clock's step, until a period is known
             self.stats.gaps += int(gap.sum())
             self.stats.dropped += int((steps[gap] - 1).clip(min=0).sum())
             flags[gap] |= FLAG_GAP_BEFORE

@@ -19,8 +19,13 @@ bare one, and judged:
 
 Run the full campaign (and against another tree, for the before column)::
 
-    nice python benchmarks/frame_jumps.py --streams 10000
-    PYTHONPATH=/tmp/before/src python benchmarks/frame_jumps.py --streams 4000 --label before
+    HAPFID_BENCHMARK_SNAPSHOT=1 nice python -m benchmarks.frame_jumps --streams 10000
+    PYTHONPATH=/tmp/before/src:. python -m benchmarks.frame_jumps --streams 4000 --label before
+
+The "every offset" row runs a 300-frame run with one jump at each offset (the first info frame
+before frame 100) for five jumps, with and without the clock moved, by both parsers; its time
+and memory columns are left empty (the categories above measure them). Memory is the peak of
+``tracemalloc`` while one stream is parsed.
 
 The test suite runs a seeded slice (:func:`run_category`) and every jump offset of one stream
 (:func:`every_offset`).
@@ -30,7 +35,6 @@ from __future__ import annotations
 
 import argparse
 import inspect
-import json
 import signal
 import time
 import tracemalloc
@@ -40,6 +44,7 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks._common import write_csv
 from hapfid.capture.protocol import FrameParser, crc16, encode_info, encode_samples
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -256,38 +261,36 @@ def every_offset(n: int = 60, info_at: int = 20, jump: int = 900, clock: bool = 
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run every category; write ``results/benchmarks/frame_jumps_{label}.{json,md}``."""
+    """Run every category; write ``results/benchmarks/frame_jumps_{label}.csv``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--streams", type=int, default=10_000, help="streams in all")
     parser.add_argument("--label", default="after")
     parser.add_argument("--out", default=str(ROOT / "results" / "benchmarks"))
     args = parser.parse_args(argv)
-    rows = {}
+    rows = []
     per = max(1, args.streams // len(CATEGORIES))
     for category in CATEGORIES:
-        rows[category] = run_category(category, per, measure=True)
+        rows.append({"category": category, **run_category(category, per, measure=True)})
+    # two hour-scale runs' worth of frames (100 s at 1 kHz each): the work stays per frame
+    rows.append({"category": "mixed, 100 000-frame runs",
+                 **run_category("mixed", 2, n=100_000, measure=True)})
     offsets = Counter()
     for jump in (900, 2, 3, -1, 20_000):
         for clock in (False, True):
             for knows in (False, True):
                 offsets.update(every_offset(300, 100, jump, clock, knows))
-    rows["every offset (one stream)"] = {"cases": sum(offsets[k] for k in OUTCOMES[:3])
-                                         + offsets["crash_or_hang"],
-                                         **{k: offsets.get(k, 0) for k in OUTCOMES}}
+    cases = 300 * 5 * 2 * 2
+    rows.append({"category": "every offset", "cases": cases,
+                 **{k: offsets.get(k, 0) for k in OUTCOMES},
+                 "max_s": "", "max_peak_MB": ""})
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / f"frame_jumps_{args.label}.json").write_text(json.dumps(rows, indent=2))
-    lines = ["| category | streams | clear | unclear | silent wrong | data lost | crash or hang "
-             "| max time per stream (s) | max peak memory (MB) |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
-    for name, r in rows.items():
-        cells = [r.get(k, 0) for k in ("cases", *OUTCOMES)]
-        extra = [f"{r['max_s']:.3f}" if "max_s" in r else "", f"{r['max_peak_MB']:.2f}"
-                 if "max_peak_MB" in r else ""]
-        lines.append(f"| {name} | " + " | ".join(map(str, cells + extra)) + " |")
-    text = "\n".join(lines)
-    (out / f"frame_jumps_{args.label}.md").write_text(text + "\n")
-    print(text)
+    write_csv(out / f"frame_jumps_{args.label}.csv", rows)
+    print("| category | streams | clear | unclear | silent wrong | data lost | crash or hang | "
+          "max s per stream | max peak MB |")
+    for r in rows:
+        print("| " + " | ".join(str(r[k]) if not isinstance(r[k], float) else f"{r[k]:.3g}"
+                                for k in r) + " |")
     return 0
 
 

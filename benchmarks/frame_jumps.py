@@ -260,6 +260,58 @@ def every_offset(n: int = 60, info_at: int = 20, jump: int = 900, clock: bool = 
     return out
 
 
+#: Emulator runs (faults on a run's ends, a restart), by fault name: the Faults fields.
+EMULATOR_CASES = {
+    "drop last": {"drops": (999,)}, "drop last 3": {"drops": (997, 998, 999)},
+    "crc last": {"crc_errors": (999,)}, "collide last": {"collisions": (999,)},
+    "duplicate last": {"duplicates": (999,)}, "reset at 998": {"reset_at": 998},
+    "reset at 500": {"reset_at": 500}, "collide at 0": {"collisions": (0,)},
+    "collide at 0 and 500": {"collisions": (0, 500)},
+}
+
+
+def run_emulator(n: int = 1000) -> dict:
+    """Runs recorded over a real pty from the device emulator, one per fault of
+    :data:`EMULATOR_CASES`: clear when complete with every frame sent intact, no restart
+    invented, no ``.partial`` left."""
+    import tempfile
+
+    import hapfid
+    from hapfid.capture.emulator import DeviceEmulator, Faults
+    from hapfid.capture.link import capture_record, open_port, record_run
+
+    scene = hapfid.load_scene(ROOT / "config" / "scenes" / "fig07_spring_damper_delay.yaml"
+                              ).variant("fig07_spring_damper_delay-td05ms")
+    out = Counter()
+    for fields in EMULATOR_CASES.values():
+        out["cases"] += 1
+        emulator = DeviceEmulator(scene, n * scene.sample_period_s, seed=4,
+                                  faults=Faults(**fields))
+        with tempfile.TemporaryDirectory() as tmp, emulator.open_pty(realtime=False) as tty:
+            port, low = open_port(tty)
+            record = capture_record(scene, port=tty, low_latency=low, baudrate=921600,
+                                    run="dev0", emulator=True)
+            emulator.start()
+            try:
+                result = record_run(port, Path(tmp) / "dev0.parquet", record, n,
+                                    silent_timeout_s=0.5)
+            except hapfid.HapfidError:
+                out["unclear"] += 1  # a .partial and "device silent" or "gone"
+                continue
+            finally:
+                port.close()
+            cap = hapfid.read_capture(result.path, allow_gaps=True)
+        sent = [k for k in emulator.report.sent_seq if k < n]
+        kept = cap.column("force_exogenous_N").tolist()
+        truth = emulator.capture.column("force_exogenous_N").astype(np.float32).tolist()
+        lost = len(set(truth[k] for k in sent) - set(kept))
+        resets = result.stats.seq_resets != ("reset_at" in fields)
+        out["data_lost"] += lost > 0
+        out["silent_wrong" if resets or len(kept) > len(sent) + 1 else
+            "clear" if not lost else "unclear"] += 1
+    return {k: out.get(k, 0) for k in ("cases", *OUTCOMES)}
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run every category; write ``results/benchmarks/frame_jumps_{label}.csv``."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -283,6 +335,8 @@ def main(argv: list[str] | None = None) -> int:
     rows.append({"category": "every offset", "cases": cases,
                  **{k: offsets.get(k, 0) for k in OUTCOMES},
                  "max_s": "", "max_peak_MB": ""})
+    rows.append({"category": "emulator over a pty", **run_emulator(), "max_s": "",
+                 "max_peak_MB": ""})
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / f"frame_jumps_{args.label}.csv", rows)

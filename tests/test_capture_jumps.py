@@ -132,7 +132,8 @@ def test_faults_at_the_ends_of_a_run_leave_a_complete_capture(scene, tmp_path, f
 def test_a_device_at_another_period_is_refused_naming_both(scene, tmp_path):
     base = hapfid.load_scene(SCENE_FILE).variant("fig07_spring_damper_delay-td00ms")
     slow = base.with_values({"render.sample_period_s": 0.002})
-    with pytest.raises(DevicePeriodError, match=r"0\.002 s is not scene .*0\.001 s") as err:
+    refusal = r"0\.002 s is not the sample period of scene .*0\.001 s"
+    with pytest.raises(DevicePeriodError, match=refusal) as err:
         _record(base, tmp_path, Faults(), n=200, emulate=slow)
     assert "frames kept in" in str(err.value) and "\n" not in str(err.value)
     partial = tmp_path / f"dev0.parquet{PARTIAL_SUFFIX}"
@@ -155,7 +156,8 @@ def test_import_at_another_period_is_refused_naming_both(td00, tmp_path, capsys)
             "time=t,position=x,force=f,command=u", "--out-dir", str(tmp_path / "caps")]
     assert main([*args, "--sample-period", "0.002"]) == 2
     err = capsys.readouterr().err
-    assert "--sample-period = 0.002 s is not scene" in err and "0.001 s" in err
+    assert "--sample-period = 0.002 s is not the sample period of scene" in err
+    assert "0.001 s" in err
     assert str(log) in err and len(err.strip().splitlines()) == 1
     assert main([*args, "--sample-period", "0.0010005"]) == 2  # within 0.1 %: the log's own
     assert "median time step" in capsys.readouterr().err   # ... step is then refused
@@ -177,11 +179,12 @@ def test_read_and_pooling_refuse_a_capture_at_another_period(td00, tmp_path):
 
     odd = _foreign_period_capture(td00, tmp_path)
     assert len(read_capture(odd)) == 1000  # a valid capture of a 2 ms run ...
-    with pytest.raises(CaptureError, match=r"dev9.parquet: metadata capture.sample_period_s "
-                                           r"= 0\.002 s is not scene .*0\.001 s"):
+    refusal = r"= 0\.002 s is not the sample period of scene .*0\.001 s"
+    with pytest.raises(CaptureError, match="dev9.parquet: metadata capture.sample_period_s "
+                       + refusal):
         read_capture(odd, scene=td00)  # ... but not of this condition
     good = write_capture(hapfid.simulate(td00, 2.0, seed=1), tmp_path / "sim0.parquet")
-    with pytest.raises(CaptureError, match="dev9.parquet.*0.002 s is not scene"):
+    with pytest.raises(CaptureError, match="dev9.parquet.*" + refusal):
         estimate_condition([good, odd], td00, window_points=100)
     meta = json.loads(pq.read_schema(good).metadata[PARQUET_KEY.encode()])
     assert meta["capture"]["sample_period_s"] == td00.sample_period_s  # the normal case binds

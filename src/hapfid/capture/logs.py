@@ -748,7 +748,7 @@ def check_sample_period(period_s: float, scene: Scene, what: str) -> None:
     T = scene.sample_period_s
     if abs(period_s - T) > max(PERIOD_RTOL * T, PERIOD_ATOL_S):
         raise CaptureError(
-            f"{what} = {period_s:.9g} s is not scene {scene.name!r}'s sample period "
+            f"{what} = {period_s:.9g} s is not the sample period of scene {scene.name!r} "
             f"(render.sample_period_s = {T:.9g} s, clock tolerance {PERIOD_RTOL:.1%}): a run "
             "at another rate is another condition; capture or import it against a scene with "
             "its period"

@@ -145,8 +145,8 @@ class Recording:
             f"{s.crc_errors} bad frames (CRC), {s.bytes_skipped} bytes discarded in "
             f"{s.resyncs} resyncs, {s.dropped} dropped frames in {s.gaps} gaps, "
             f"{s.seq_anomalies} out-of-sequence and {s.duplicates} duplicate frames discarded, "
-            f"{s.seq_resets} device resets, "
-            f"effective rate {self.effective_rate_hz:.1f} Hz"
+            f"{s.seq_resets} device resets, {s.frames_after_run} frames after the run "
+            f"not written, effective rate {self.effective_rate_hz:.1f} Hz"
         )
 
 

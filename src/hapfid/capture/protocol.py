@@ -320,9 +320,10 @@ class FrameParser:
         """End of input: rescan what was held back and decide every held frame; columns.
 
         Bytes waiting for a frame that can no longer complete are rescanned one byte on (a
-        valid frame behind a corrupted length byte is kept). A held frame that fits the
-        sequence before it is kept, as are two or more frames of a new sequence (a restart);
-        a held frame that fits neither is discarded and counted (``seq_anomalies``).
+        valid frame behind a corrupted length byte is kept). A held frame whose clock agrees
+        with its gap from the last kept frame (to half a period; any clock for a one-step
+        frame) is kept, as are two or more frames of a new sequence (a restart); any other is
+        discarded and counted (``seq_anomalies``).
         """
         return self.feed(b"", final=True)
 

@@ -22,10 +22,10 @@ Run the full campaign (and against another tree, for the before column)::
     HAPFID_BENCHMARK_SNAPSHOT=1 nice python -m benchmarks.frame_jumps --streams 10000
     PYTHONPATH=/tmp/before/src:. python -m benchmarks.frame_jumps --streams 4000 --label before
 
-The "every offset" row runs a 300-frame run with one jump at each offset (the first info frame
-before frame 100) for five jumps, with and without the clock moved, by both parsers; its time
-and memory columns are left empty (the categories above measure them). Memory is the peak of
-``tracemalloc`` while one stream is parsed.
+The "every offset" row runs a 200-frame run with one jump at each offset (the first info frame
+before frame 60) for five jumps, with the clock unmoved (a bare parser) and moved (a parser that
+knows the period); its time and memory columns are left empty (the categories above measure
+them). Memory is the peak of ``tracemalloc`` while one stream is parsed (every 25th stream).
 
 The test suite runs a seeded slice (:func:`run_category`) and every jump offset of one stream
 (:func:`every_offset`).
@@ -216,15 +216,20 @@ def _alarm(signum, frame):  # noqa: ANN001, ARG001 - signal handler
 
 
 def run_category(category: str, streams: int, seed: int = 29, n: int = 300,
-                 measure: bool = False) -> dict:
-    """Outcomes of ``streams`` seeded streams of one category (half with a known period)."""
+                 measure: int = 0) -> dict:
+    """Outcomes of ``streams`` seeded streams of one category (half with a known period).
+
+    ``measure``: trace the memory of every ``measure``-th stream (``tracemalloc`` slows the
+    parse several times over, so the time column is of the untraced streams).
+    """
     rng = np.random.default_rng([seed, CATEGORIES.index(category)])
     out, times, peaks = Counter(), [], []
     signal.signal(signal.SIGALRM, _alarm)
     for i in range(streams):
         out["cases"] += 1
         st = make_stream(rng, category, n)
-        if measure:
+        traced = bool(measure) and i % measure == 0
+        if traced:
             tracemalloc.start()
         start = time.perf_counter()
         signal.setitimer(signal.ITIMER_REAL, BUDGET_S)
@@ -234,12 +239,13 @@ def run_category(category: str, streams: int, seed: int = 29, n: int = 300,
             out["crash_or_hang"] += 1
         finally:
             signal.setitimer(signal.ITIMER_REAL, 0)
-            times.append(time.perf_counter() - start)
-            if measure:
+            if traced:
                 peaks.append(tracemalloc.get_traced_memory()[1])
                 tracemalloc.stop()
+            else:
+                times.append(time.perf_counter() - start)
     result = {k: out.get(k, 0) for k in ("cases", *OUTCOMES)}
-    result["max_s"] = max(times)
+    result["max_s"] = max(times, default=0.0)
     if measure:
         result["max_peak_MB"] = max(peaks) / 1e6
     return result
@@ -322,16 +328,15 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     per = max(1, args.streams // len(CATEGORIES))
     for category in CATEGORIES:
-        rows.append({"category": category, **run_category(category, per, measure=True)})
-    # two hour-scale runs' worth of frames (100 s at 1 kHz each): the work stays per frame
+        rows.append({"category": category, **run_category(category, per, measure=25)})
+    # 100 s at 1 kHz, twice (the second traced): the work stays per frame
     rows.append({"category": "mixed, 100 000-frame runs",
-                 **run_category("mixed", 2, n=100_000, measure=True)})
+                 **run_category("mixed", 2, n=100_000, measure=2)})
     offsets = Counter()
     for jump in (900, 2, 3, -1, 20_000):
         for clock in (False, True):
-            for knows in (False, True):
-                offsets.update(every_offset(300, 100, jump, clock, knows))
-    cases = 300 * 5 * 2 * 2
+            offsets.update(every_offset(200, 60, jump, clock, knows_period=clock))
+    cases = 200 * 5 * 2
     rows.append({"category": "every offset", "cases": cases,
                  **{k: offsets.get(k, 0) for k in OUTCOMES},
                  "max_s": "", "max_peak_MB": ""})

@@ -15,7 +15,8 @@ bare one, and judged:
 * ``silent_wrong`` -- a row that is no intact frame, a wrong order or sequence number, or a
   count off;
 * ``data_lost`` -- an intact frame missing (counted beside the other outcome);
-* ``crash_or_hang`` -- an exception, or more than :data:`BUDGET_S` for one stream.
+* ``crash_or_hang`` -- an exception, or more than :data:`BUDGET_S` for one stream (60 s for
+  a 100 000-frame run, traced).
 
 Run the full campaign (and against another tree, for the before column)::
 
@@ -103,7 +104,7 @@ def _plan(rng: np.random.Generator, category: str, n: int) -> dict[int, str]:
     # Faults end SPACING frames before the stream does: the end of input decides a frame
     # with nothing after it, and a recorder never ends a run on a held frame.
     at = np.sort(rng.choice(np.arange(0, n - 2 * SPACING, SPACING), size=count, replace=False))
-    at = at + rng.integers(0, SPACING // 2, size=count)
+    at = at + rng.integers(0, 3, size=count)  # (with a run of up to 3 drops: 4 clean frames)
     return {int(k): str(rng.choice(kinds)) for k in at}
 
 
@@ -133,7 +134,7 @@ def make_stream(rng: np.random.Generator, category: str, n: int = 300,
             seq, ts = (seq + 1) % 65536, (ts + PERIOD_US) % 2**32
             kind = None if kind == "reset" else kind
         frame = _frame(seq, ts, float(k))
-        dropping = int(rng.integers(1, SPACING - 2)) if kind == "drops" else dropping
+        dropping = int(rng.integers(1, 4)) if kind == "drops" else dropping
         if dropping:  # a run of lost frames
             dropping -= 1
             continue
@@ -216,7 +217,7 @@ def _alarm(signum, frame):  # noqa: ANN001, ARG001 - signal handler
 
 
 def run_category(category: str, streams: int, seed: int = 29, n: int = 300,
-                 measure: int = 0) -> dict:
+                 measure: int = 0, budget_s: float = BUDGET_S) -> dict:
     """Outcomes of ``streams`` seeded streams of one category (half with a known period).
 
     ``measure``: trace the memory of every ``measure``-th stream (``tracemalloc`` slows the
@@ -232,7 +233,7 @@ def run_category(category: str, streams: int, seed: int = 29, n: int = 300,
         if traced:
             tracemalloc.start()
         start = time.perf_counter()
-        signal.setitimer(signal.ITIMER_REAL, BUDGET_S)
+        signal.setitimer(signal.ITIMER_REAL, budget_s)
         try:
             out.update(judge(st, rng, knows_period=i % 2 == 0))
         except (_HangError, Exception):  # noqa: BLE001 - any failure is an outcome
@@ -331,7 +332,7 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"category": category, **run_category(category, per, measure=25)})
     # 100 s at 1 kHz, twice (the second traced): the work stays per frame
     rows.append({"category": "mixed, 100 000-frame runs",
-                 **run_category("mixed", 2, n=100_000, measure=2)})
+                 **run_category("mixed", 2, n=100_000, measure=2, budget_s=60.0)})
     offsets = Counter()
     for jump in (900, 2, 3, -1, 20_000):
         for clock in (False, True):

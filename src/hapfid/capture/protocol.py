@@ -31,8 +31,9 @@ A frame that passes the CRC can still be wrong: a CRC-16 collision (1 in 65 536 
 frames), a duplicate or a device reset. A frame *fits* after another when its sequence step is
 1 or more (a gap) and, once a sample period is known (from an info frame, the period the host
 expects from its scene, or else the device clock's last one-step tick), its timestamp step
-agrees with the sequence step (within one period plus half the step's span, so a late tick
-fits; without any period: a step of at most :data:`MAX_UNTIMED_GAP`). A frame that continues
+agrees with the sequence step (within 1.5 periods, so a late tick fits, plus the 0.1 % clock
+tolerance of the step's span; without any period: a step of at most
+:data:`MAX_UNTIMED_GAP`). A frame that continues
 the one before (one step, its clock within half a period of one period on) is kept at once.
 Any other frame *breaks* the sequence and is held, with the frames after it, until they decide
 it (the rules, applied to the oldest held frame ``x`` and the first later frame ``y`` that fits
@@ -40,8 +41,9 @@ after ``x`` or after the last kept frame):
 
 * ``x`` fits after the last kept frame and ``y`` after ``x``: ``x`` lies between them and is kept
   (a gap: ``dropped``, ``gaps``);
-* ``y`` fits after the last kept frame, ``x`` does not lie between them: ``x`` was an outlier
-  (a collision) and is discarded (``seq_anomalies``);
+* ``y`` fits after the last kept frame (its clock within half a period, if ``x`` fits too) and
+  ``x`` does not lie between them: ``x`` was an outlier (a collision) and is discarded
+  (``seq_anomalies``);
 * ``y`` fits after ``x`` only: ``x`` starts a new sequence; once :data:`RESYNC_CONFIRM` frames
   in a row confirm it the device restarted (``seq_resets``): the host's sequence and time go on
   by one sample and ``x`` is marked ``FLAG_SEQ_RESET``.
@@ -65,7 +67,7 @@ from typing import Any
 
 import numpy as np
 
-from .logs import FLAG_GAP_BEFORE, FLAG_RESYNC_BEFORE, FLAG_SEQ_RESET
+from .logs import FLAG_GAP_BEFORE, FLAG_RESYNC_BEFORE, FLAG_SEQ_RESET, PERIOD_RTOL
 
 __all__ = [
     "FRAME_INFO",
@@ -438,24 +440,25 @@ class FrameParser:
         """
         return self.stats.sample_period_us or self.expected_period_us or self._step_us
 
-    def _fits(self, step: np.ndarray, dts: np.ndarray, tight: bool = False) -> np.ndarray:
+    def _fits(self, step: Any, dts: Any, tight: bool = False) -> Any:
         """Whether frames with these steps (from the frame before) can follow it.
 
-        ``tight``: the clock within half a period of the steps' span, for a decision no later
-        frame confirms (the run's first frame, the end of input).
+        Steps are arrays or plain integers. The clock must agree with the step within 1.5
+        periods (a late tick) plus the clock tolerance of the span (:data:`PERIOD_RTOL`);
+        ``tight``: within half a period, for a decision no later frame confirms.
         """
         ok = (step >= 1) & (step < 32768)
         period = self._period_us
-        if period:  # a late tick (up to 1.5 periods) fits; a collision's jump does not
-            slack = period / 2 if tight else period * (1.0 + step / 2)
-            return ok & (np.abs(dts - step * period) <= slack)
+        if period:
+            slack = period / 2 if tight else period * (1.5 + PERIOD_RTOL * step)
+            return ok & (abs(dts - step * period) <= slack)
         return ok & (step <= MAX_UNTIMED_GAP)
 
-    def _continues(self, step: np.ndarray, dts: np.ndarray) -> np.ndarray:
+    def _continues(self, step: Any, dts: Any) -> Any:
         """Whether frames continue the frame before: one step, its clock half a period on."""
         period = self._period_us
         if period:
-            return (step == 1) & (np.abs(dts - period) <= period / 2)
+            return (step == 1) & (abs(dts - period) <= period / 2)
         return step == 1
 
     def _fits_one(self, a: tuple[int, int] | None, b: tuple[int, int],
@@ -463,12 +466,10 @@ class FrameParser:
         """Whether a frame ``b`` can follow ``a`` (``(seq, timestamp_us)`` pairs)."""
         if a is None:
             return False
-        step, dts = (b[0] - a[0]) % 65536, (b[1] - a[1]) % 2**32
-        return bool(self._fits(np.array([step]), np.array([dts]), tight)[0])
+        return bool(self._fits((b[0] - a[0]) % 65536, (b[1] - a[1]) % 2**32, tight))
 
     def _continues_one(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
-        step, dts = (b[0] - a[0]) % 65536, (b[1] - a[1]) % 2**32
-        return bool(self._continues(np.array([step]), np.array([dts]))[0])
+        return bool(self._continues((b[0] - a[0]) % 65536, (b[1] - a[1]) % 2**32))
 
     def _sequence(self, frames: np.ndarray, resync: np.ndarray) -> list[dict[str, np.ndarray]]:
         """Columns of the frames decided: runs that continue at once, the rest one by one."""
@@ -543,7 +544,8 @@ class FrameParser:
             y_after_x = self._fits_one(x, y)
             if y_after_x and x_fits:
                 return _ACCEPT  # x lies between the frame before and the one after
-            if self._fits_one(last, y):  # y continues what x breaks: x is an outlier
+            # y continues what x breaks (by its clock, if x fits as well): x is an outlier
+            if self._fits_one(last, y, tight=x_fits) or self._fits_one(last, y) and not x_fits:
                 return _DISCARD
             if y_after_x:  # x starts a new sequence: a device restart, once confirmed
                 return _RESET if self._chain(held) >= RESYNC_CONFIRM else _WAIT

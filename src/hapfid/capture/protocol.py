@@ -452,14 +452,14 @@ class FrameParser:
         if period:
             slack = period / 2 if tight else period * (1.5 + PERIOD_RTOL * step)
             return ok & (abs(dts - step * period) <= slack)
-        return ok & (step <= MAX_UNTIMED_GAP)
+        return ok & (step <= MAX_UNTIMED_GAP) & (dts > 0) & (dts < 2**31)  # the clock goes on
 
     def _continues(self, step: Any, dts: Any) -> Any:
         """Whether frames continue the frame before: one step, its clock half a period on."""
         period = self._period_us
         if period:
             return (step == 1) & (abs(dts - period) <= period / 2)
-        return step == 1
+        return (step == 1) & (dts > 0) & (dts < 2**31)
 
     def _fits_one(self, a: tuple[int, int] | None, b: tuple[int, int],
                   tight: bool = False) -> bool:

@@ -33,8 +33,8 @@ frames), a duplicate or a device reset. A frame *fits* after another when its se
 expects from its scene, or else the device clock's last one-step tick), its timestamp step
 agrees with the sequence step (within 1.5 periods, so a late tick fits, plus the 0.1 % clock
 tolerance of the step's span; without any period: a step of at most
-:data:`MAX_UNTIMED_GAP`). A frame that continues
-the one before (one step, its clock within half a period of one period on) is kept at once.
+:data:`MAX_UNTIMED_GAP` with the clock moving on). A frame that continues the one before (one
+step, its clock within half a period of one period on) is kept at once.
 Any other frame *breaks* the sequence and is held, with the frames after it, until they decide
 it (the rules, applied to the oldest held frame ``x`` and the first later frame ``y`` that fits
 after ``x`` or after the last kept frame):

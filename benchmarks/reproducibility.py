@@ -41,6 +41,9 @@ __all__ = ["main"]
 ROOT = Path(__file__).resolve().parents[1]
 SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 DISPATCH = {"NPY_DISABLE_CPU_FEATURES": "X86_V3", "NUMBA_CPU_NAME": "generic"}
+#: The tolerance every output meets across CPUs and paths (docs/provenance.md): MBK fits are
+#: determined to their certificate's tolerance, and some quantities are rounding-level.
+STATED = {"rtol": 1e-7, "atol": 1e-12}
 RELEASE = "e2e"
 
 
@@ -83,9 +86,11 @@ def _rows(name: str, reference: Path, release: Path) -> list[dict]:
     a, b = read_manifest(reference), read_manifest(release)
     byte_equal = sum(a[k] == b.get(k) for k in a if not k.endswith(".prov.json"))
     exact, loose = diff_releases(reference, release), diff_releases(reference, release, 1e-10)
+    stated = diff_releases(reference, release, **STATED)
     rows = [{"build": name, "file": "(all)", "files": len(a), "byte_identical": byte_equal,
              "content_changed_rtol0": len(exact.changed),
-             "content_changed_rtol1e-10": len(loose.changed), "largest_rel_move": "",
+             "content_changed_rtol1e-10": len(loose.changed),
+             "content_changed_stated": len(stated.changed), "largest_rel_move": "",
              "column": "", "cells_moved": ""}]
     for path in exact.changed:
         cells = exact.moved.get(path, [])
@@ -93,6 +98,7 @@ def _rows(name: str, reference: Path, release: Path) -> list[dict]:
         rows.append({"build": name, "file": path, "files": 1, "byte_identical": 0,
                      "content_changed_rtol0": 1,
                      "content_changed_rtol1e-10": int(path in loose.changed),
+                     "content_changed_stated": int(path in stated.changed),
                      "largest_rel_move": f"{move:.3g}", "column": column,
                      "cells_moved": len(cells)})
     return rows

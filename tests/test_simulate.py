@@ -189,3 +189,19 @@ def test_refusals_name_the_fix():
         hapfid.simulate(scene, duration_s=1.0, path="linear")
     with pytest.raises(hapfid.SceneError, match="quantization.resolution_m"):
         _with(make_scene(), quantization={"resolution_m": -1})
+
+
+def test_a_simulated_run_is_the_same_bytes_whenever_it_is_made(tmp_path, monkeypatch):
+    # no creation or start time in a simulation's record: the release's captures, and all
+    # that is made from them, are byte-reproducible run to run (docs/provenance.md)
+    from hapfid.capture.logs import read_capture, write_capture
+
+    scene = make_scene()
+    files = []
+    for epoch in ("1000", "2000"):
+        monkeypatch.setenv("SOURCE_DATE_EPOCH", epoch)
+        files.append(write_capture(hapfid.simulate(scene, 0.2, seed=4),
+                                   tmp_path / f"sim{epoch}.parquet"))
+    assert files[0].read_bytes() == files[1].read_bytes()
+    capture = read_capture(files[0], scene=scene)
+    assert capture.info["start_time"] is None and "created" not in capture.metadata

@@ -177,6 +177,8 @@ def _fit_points(Z: np.ndarray, omega: np.ndarray, weight: Weight,
         for i, fit in zip(todo, refits, strict=True):
             params[i], ade[i], solver[i] = fit.params, fit.ade, fit.solver
             gap[i] = fit.ade - fit.ade_lower_bound
+            # a point the batch left open can certify alone (its rounding differs there)
+            certified[i] = fit.solver == SOLVER_NAME
     return params, ade, gap, certified, solver, int(todo.size)
 
 

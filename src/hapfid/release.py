@@ -474,7 +474,8 @@ class ReleaseDiff:
         return "\n".join(out)
 
 
-def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.0) -> ReleaseDiff:
+def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.0,
+                  atol: float = 0.0) -> ReleaseDiff:
     """Compare two sealed releases: each against its MANIFEST, then one against the other.
 
     Each release is first verified (:func:`verify_release`): a file edited, missing, added or
@@ -492,6 +493,9 @@ def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.
         The second finished release directory.
     rtol : float, optional
         Relative tolerance under which table numbers count as equal.
+    atol : float, optional
+        Absolute tolerance beside it (``math.isclose``), for quantities that are themselves
+        at rounding level (a certificate's gap, a near-zero error).
 
     """
     a_dir, b_dir = Path(release_a), Path(release_b)
@@ -504,7 +508,7 @@ def diff_releases(release_a: str | Path, release_b: str | Path, rtol: float = 0.
                        tampered=tampered)
     differing = sorted(k for k in keys_a & keys_b if a[k] != b[k])
     for rel in differing:
-        moved = _moved_cells(a_dir / rel, b_dir / rel, rtol)
+        moved = _moved_cells(a_dir / rel, b_dir / rel, rtol, atol)
         if moved:
             diff.moved[rel] = moved
         same = _same_content(a_dir, b_dir, rel, differing) if moved is None else not moved
@@ -524,7 +528,8 @@ def _same_content(a_dir: Path, b_dir: Path, rel: str, differing: list[str]) -> b
     return False
 
 
-def _moved_cells(old: Path, new: Path, rtol: float) -> list[tuple[int, str, str, str]] | None:
+def _moved_cells(old: Path, new: Path, rtol: float,
+                 atol: float = 0.0) -> list[tuple[int, str, str, str]] | None:
     """Cells that differ between two tables (CSV or parquet); ``None`` for other files."""
     if old.suffix == ".csv":
         with open(old, newline="") as fa, open(new, newline="") as fb:
@@ -538,11 +543,11 @@ def _moved_cells(old: Path, new: Path, rtol: float) -> list[tuple[int, str, str,
         )
     else:
         return None
-    return _moved_numbers(rows_a, rows_b, rtol)
+    return _moved_numbers(rows_a, rows_b, rtol, atol)
 
 
 def _moved_numbers(rows_a: list[dict[str, str]], rows_b: list[dict[str, str]],
-                   rtol: float) -> list[tuple[int, str, str, str]]:
+                   rtol: float, atol: float = 0.0) -> list[tuple[int, str, str, str]]:
     moved = []
     for i, (ra, rb) in enumerate(zip(rows_a, rows_b, strict=False)):
         for col in ra:
@@ -554,7 +559,7 @@ def _moved_numbers(rows_a: list[dict[str, str]], rows_b: list[dict[str, str]],
             except ValueError:
                 moved.append((i, col, va, vb))
                 continue
-            if not math.isclose(fa_, fb_, rel_tol=rtol, abs_tol=0.0):
+            if not math.isclose(fa_, fb_, rel_tol=rtol, abs_tol=atol):
                 moved.append((i, col, va, vb))
     if len(rows_a) != len(rows_b):
         moved.append((min(len(rows_a), len(rows_b)), "(rows)", str(len(rows_a)),

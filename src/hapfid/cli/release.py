@@ -54,6 +54,8 @@ def _diff(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("release_b", help="results/{release} directory or release name")
     parser.add_argument("--rtol", type=number(at_least=0), default=0.0,
                         help="relative tolerance below which a number has not moved")
+    parser.add_argument("--atol", type=number(at_least=0), default=0.0,
+                        help="absolute tolerance beside --rtol (for rounding-level quantities)")
     return _run_diff
 
 
@@ -68,7 +70,7 @@ def _run_diff(args: argparse.Namespace) -> int:
 
     try:
         diff = diff_releases(_release_dir(args.release_a), _release_dir(args.release_b),
-                             rtol=args.rtol)
+                             rtol=args.rtol, atol=args.atol)
     except ReleaseError as exc:
         print(f"hapfid diff: TAMPERED: {exc}", file=sys.stderr)
         return 1

@@ -11,7 +11,7 @@ import pandas as pd
 
 from ..capture.logs import CAPTURE_FORMAT, Capture
 from ..effects import Effect, Sampling, SimContext, by_stage
-from ..provenance import creation_time, package_versions, provenance_record
+from ..provenance import package_versions, provenance_record
 from ..scene import Scene, SceneError
 from . import compiled
 from .excitation import excitation_force
@@ -222,7 +222,9 @@ def simulate(
         "run": run,
         "excitation": "given" if given else scene.excitation["type"],
         "host": socket.gethostname(),
-        "start_time": creation_time(),
+        # A simulated run has no start time: its scene, seed and code make it, so the same
+        # run is the same bytes whenever it is made (a device capture records its own).
+        "start_time": None,
         "package_version": package_versions()["hapfid"],
     }
     record = provenance_record(
@@ -230,4 +232,5 @@ def simulate(
         params={"duration_s": n * T, "seed": seed, "path": chosen},
         extra={"capture": info},
     )
+    record.pop("created")
     return Capture(data=data, metadata=record)

@@ -162,3 +162,15 @@ def test_a_device_capture_under_a_configured_run_name_is_refused_not_replaced(ca
     assert "refusing to simulate over captures the workflow did not make" in res.stdout + res.stderr
     assert "sim1.parquet (source: device" in res.stdout + res.stderr
     assert file_sha256(device) == before
+
+
+def test_the_workflow_simulates_the_same_bytes_whenever_it_runs(tmp_path, monkeypatch):
+    # no creation or start time in a simulated run: the release is byte-reproducible
+    runs = []
+    for epoch in ("1000", "2000"):
+        monkeypatch.setenv("SOURCE_DATE_EPOCH", epoch)
+        path = tmp_path / f"sim{epoch}.parquet"
+        simulate_run(SCENE_FILE, "phantom_open_loop", 0, path, rule="capture_simulated_x",
+                     duration_s=0.2)
+        runs.append(path.read_bytes())
+    assert runs[0] == runs[1]

@@ -85,5 +85,6 @@ def simulate_run(
         inputs={"scene": str(scene_file)},
         params={"scene": scene_name, "run": run, "seed": seed, "duration_s": duration_s},
     )
+    record.pop("created")  # a simulated run is the same bytes whenever it is made
     write_capture(capture, path, provenance=record)
     return capture

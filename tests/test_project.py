@@ -45,7 +45,7 @@ def test_project_declares_ranges_and_the_lock_pins_every_one_within_its_range():
     pins = lock_pins()
     extras = project["optional-dependencies"]
     declared = list(project["dependencies"])
-    declared += [d for k in ("workflow", "test", "fast") for d in extras[k]]
+    declared += [d for k in ("workflow", "test", "fast", "rosbag") for d in extras[k]]
     for spec in declared:
         req = Requirement(spec)
         assert "==" not in spec, f"pyproject.toml: {spec} is an exact pin; declare a range"

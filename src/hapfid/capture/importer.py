@@ -1,4 +1,4 @@
-"""Import a lab's existing logs (CSV, MATLAB ``.mat``) as validated capture files.
+"""Import a lab's existing logs (CSV, MATLAB ``.mat``, ROS bags) as validated capture files.
 
 A log from a lab's own logger becomes a capture like one from ``hapfid capture``: the
 :data:`~hapfid.capture.logs.COLUMNS` in SI units, the scene it rendered, and a provenance
@@ -16,7 +16,11 @@ rendered nothing), ``seq`` and ``flags`` (optional). The capture's column names
 
 In a CSV file a source column is a header name. In a ``.mat`` file it is a variable
 (``t``), a field of a struct (``log.t``, nested as deep as needed) or a column of a matrix in
-MATLAB's own 1-based syntax (``data(:,2)``).
+MATLAB's own 1-based syntax (``data(:,2)``). In a ROS bag (ROS 1 ``.bag``, a ROS 2 folder or
+its ``.db3`` / ``.mcap`` file; the optional extra ``hapfid[rosbag]``) it is a topic and a field
+path, ``/joint_states.position[0]``, and ``time`` is not mapped: it comes from the messages'
+header stamps or the bag's receive times, and the topics are joined on them
+(:mod:`hapfid.capture.rosbag`).
 
 Units (``time=ms,position=mm``)
 -------------------------------
@@ -112,7 +116,7 @@ def parse_pairs(text: str, what: str = "--map") -> dict[str, str]:
     return out
 
 
-def _normalize(mapping: Mapping[str, str], units: Mapping[str, str]
+def _normalize(mapping: Mapping[str, str], units: Mapping[str, str], bag: bool = False
                ) -> tuple[dict[str, str], dict[str, float], dict[str, str]]:
     fields: dict[str, str] = {}
     for key, source in mapping.items():
@@ -123,7 +127,8 @@ def _normalize(mapping: Mapping[str, str], units: Mapping[str, str]
                 "time=t,position=x,force=f,command=u)"
             )
         fields[name] = str(source)
-    missing = [k for k, (_, _, required) in FIELDS.items() if required and k not in fields]
+    missing = [k for k, (_, _, required) in FIELDS.items()
+               if required and k not in fields and not (bag and k == "time")]
     if missing:
         raise CaptureError(
             f"mapping: field(s) {missing} not mapped; give each its source column "
@@ -137,6 +142,8 @@ def _normalize(mapping: Mapping[str, str], units: Mapping[str, str]
             raise CaptureError(f"units: no unit for {key!r} (units apply to time, position, "
                                "force, command)")
         kind = FIELDS[name][1]
+        if bag and kind == "time":
+            raise CaptureError("units: a ROS bag's time is in its stamps (ns); no time unit")
         known = UNITS[kind]
         if unit in known:
             factors[name] = known[unit]
@@ -282,18 +289,22 @@ def import_log(
     run: str | None = None,
     sample_period_s: float | None = None,
     allow_gaps: bool = False,
+    join: str = "exact",
 ) -> Path:
-    """Import a CSV or MATLAB log as a validated capture parquet file.
+    """Import a CSV, MATLAB or ROS bag log as a validated capture parquet file.
 
     Parameters
     ----------
     path : str or Path
-        The log: ``.csv`` (a header row of column names) or ``.mat`` (MATLAB v4-v7).
+        The log: ``.csv`` (a header row of column names), ``.mat`` (MATLAB v4-v7), or a ROS
+        bag (``.bag``; a ROS 2 bag folder, ``.db3`` or ``.mcap``; needs ``hapfid[rosbag]``).
     scene : Scene, str or Path
         The scene the log's display rendered (a scene file is also hashed into the record).
     mapping : mapping
         Capture field -> source column (see the module docstring), e.g.
-        ``{"time": "t", "position": "x", "force": "f", "command": "u"}``.
+        ``{"time": "t", "position": "x", "force": "f", "command": "u"}``; for a bag
+        ``{"position": "/joint_states.position[0]", "force": "/wrench.wrench.force.x", ...}``
+        (``time``: unmapped, ``header`` or ``receive``; :mod:`hapfid.capture.rosbag`).
     units : mapping, optional
         Field -> unit or factor to SI, e.g. ``{"time": "ms", "position": "mm"}`` (default SI).
     out_dir : str or Path, optional
@@ -310,6 +321,8 @@ def import_log(
         condition.
     allow_gaps : bool
         Accept lost samples (a time step of several periods), as ``read_capture`` does.
+    join : {"exact", "nearest"}
+        A bag's topics joined on exact stamps or the nearest within half a sample period.
 
     Returns
     -------
@@ -332,14 +345,19 @@ def import_log(
     from ..provenance import creation_time
     from .logs import CAPTURE_FORMAT, check_sample_period
     from .record import CAPTURE_DIR
+    from .rosbag import bag_files, bag_sha256, is_bag, read_bag
 
     path = Path(path)
-    if not path.is_file():
+    bag = is_bag(path)
+    if not (path.is_file() or bag and path.is_dir()):
         raise CaptureError(f"{path}: log file not found")
     try:
-        fields, factors, unit_names = _normalize(mapping, units or {})
+        fields, factors, unit_names = _normalize(mapping, units or {}, bag=bag)
     except CaptureError as exc:
         raise CaptureError(f"{path}: {exc}") from None
+    if join != "exact" and not bag:
+        raise CaptureError(f"{path}: join={join!r} joins the topics of a ROS bag; a "
+                           f"{path.suffix or 'table'} file has one table")
     the_scene, scene_file = _resolve_scene(scene, variant)
     T = float(the_scene.sample_period_s if sample_period_s is None else sample_period_s)
     if not (T > 0 and math.isfinite(T)):
@@ -349,12 +367,20 @@ def import_log(
     constants = {k: v for k, v in constants.items() if v is not None}
     wanted = {k: v for k, v in fields.items() if k not in constants}
     kind = path.suffix.lower()
-    if kind == ".csv":
+    bag_info = None
+    if bag:
+        time_source = wanted.pop("time", None)
+        raw, bag_info = read_bag(path, wanted, sample_period_s=T, time=time_source, join=join,
+                                 allow_gaps=allow_gaps)
+        kind = bag_info["storage"]
+        fields.setdefault("time", bag_info["time"])
+    elif kind == ".csv":
         raw = _read_csv(path, wanted)
     elif kind == ".mat":
         raw = _read_mat(path, wanted)
     else:
-        raise CaptureError(f"{path}: unknown log format {path.suffix!r}; import .csv or .mat")
+        raise CaptureError(f"{path}: unknown log format {path.suffix!r}; import .csv, .mat or "
+                           "a ROS bag (.bag, .db3, .mcap or a ROS 2 bag folder)")
     lengths = {k: v.size for k, v in raw.items()}
     if len(set(lengths.values())) > 1:
         raise CaptureError(f"{path}: the mapped columns differ in length {lengths}; map "
@@ -385,10 +411,12 @@ def import_log(
         steps = np.diff(t_rel)
         typical = float(np.median(steps)) if steps.size else T
         if steps.size and not abs(typical - T) <= 0.25 * T:
+            where = (f"the bag's {bag_info['reference_topic']} stamps" if bag_info else
+                     f"{fields['time']!r} in {unit_names['time']}")
+            hint = "" if bag_info else "check the time unit (--units time=ms) or "
             raise CaptureError(
-                f"{path}: the log's median time step is {typical:.6g} s ({fields['time']!r} "
-                f"in {unit_names['time']}) but the sample period is {T} s; check the time "
-                "unit (--units time=ms) or give the log's sample period (--sample-period)"
+                f"{path}: the log's median time step is {typical:.6g} s ({where}) but the "
+                f"sample period is {T} s; {hint}give the log's sample period (--sample-period)"
             )
         seq = np.round(t_rel / T)
     if np.any(seq < 0) or np.any(seq >= 2**32):
@@ -416,7 +444,7 @@ def import_log(
         "force_command_N": column("command"),
         "flags": flags.astype(np.uint16),
     })
-    digest = file_sha256(path)
+    digest = bag_sha256(path) if bag else file_sha256(path)
     imported = {
         "file": path.name,
         "path": str(path),
@@ -426,6 +454,8 @@ def import_log(
         "units": {FIELDS[k][0]: v for k, v in unit_names.items()},
         "rows": n,
     }
+    if bag_info is not None:
+        imported["bag"] = bag_info
     info = {
         "format": CAPTURE_FORMAT,
         "source": "device",
@@ -454,13 +484,15 @@ def import_log(
     if target.exists():
         raise CaptureError(f"{target}: a capture already exists there; captures are never "
                            "overwritten (give another run name or move the old file away)")
-    inputs: dict[str, str | Path] = {"log": path}
+    inputs: dict[str, str | Path | list[str | Path]] = {
+        "log": list(bag_files(path)) if bag and path.is_dir() else path}
     if scene_file:
         inputs["scene"] = scene_file
     record = provenance_record(
         rule="hapfid import", inputs=inputs,
         params={"mapping": imported["mapping"], "units": imported["units"],
-                "sample_period_s": T, "allow_gaps": allow_gaps, "variant": variant},
+                "sample_period_s": T, "allow_gaps": allow_gaps, "variant": variant,
+                **({"join": join} if bag else {})},
         extra={"capture": info},
     )
     capture = Capture(data=data, metadata=record)

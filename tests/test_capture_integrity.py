@@ -284,7 +284,7 @@ def test_cli_injects_emulator_faults(tmp_path, capsys):
     assert code == 0, err
     assert "1 bad frames (CRC)" in err and "4 dropped frames" in err
     assert "1 out-of-sequence and 1 duplicate frames discarded, 1 device resets" in err
-    assert len(read_capture(tmp_path / "dev0.parquet", allow_gaps=True)) == 996
+    assert len(read_capture(tmp_path / "emu0.parquet", allow_gaps=True)) == 996
 
 
 # --- capture files and metadata at the door ------------------------------------------------------

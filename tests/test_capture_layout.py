@@ -17,6 +17,7 @@ from hapfid.capture.layout import (
     capture_files,
     capture_plan,
     check_run_name,
+    folder_captures,
     not_made_by_workflow,
     scene_name,
     variant_names,
@@ -70,6 +71,47 @@ def test_capture_files_are_the_configured_runs_plus_device_captures(tmp_path):
     # sim7 is beyond the configured runs: neither an input nor an output of the workflow
     assert capture_files("phantom_open_loop", plan, tmp_path) == [
         str(folder / "dev0.parquet"), str(folder / "sim0.parquet"), str(folder / "sim1.parquet")]
+
+
+@pytest.mark.parametrize("run", ["emu0", "emu12"])
+def test_emulated_run_names_belong_to_the_emulator(run):
+    with pytest.raises(ValueError, match="reserved for the device emulator's runs"):
+        check_run_name(run)
+    assert check_run_name(run, emulated=True) == run
+    for other in ("dev0", "emu", "emu1b", "lab"):
+        with pytest.raises(ValueError, match="an emulated run is named emu<N>"):
+            check_run_name(other, emulated=True)
+
+
+def test_emulated_runs_are_not_pooled_unless_asked(tmp_path):
+    plan = capture_plan([{"scene": str(SCENE_FILE), "runs": 1}])
+    folder = tmp_path / "phantom_open_loop"
+    folder.mkdir()
+    for name in ("dev0.parquet", "emu0.parquet", "emu1.parquet", "emulated.parquet"):
+        (folder / name).write_bytes(b"")
+    sim0, dev0, emulated = (str(folder / f"{n}.parquet") for n in ("sim0", "dev0", "emulated"))
+    emu = [str(folder / "emu0.parquet"), str(folder / "emu1.parquet")]
+    assert capture_files("phantom_open_loop", plan, tmp_path) == [dev0, emulated, sim0]
+    assert capture_files("phantom_open_loop", plan, tmp_path, pool_emulated=True) == sorted(
+        [dev0, emulated, sim0, *emu])
+    assert folder_captures("phantom_open_loop", tmp_path) == [dev0, emulated]
+    assert folder_captures("phantom_open_loop", tmp_path, pool_emulated=True) == sorted(
+        [dev0, *emu, emulated])
+    assert folder_captures("nothing_here", tmp_path) == []
+
+
+def test_cli_emulated_run_is_emu_n_with_source_emulator(tmp_path, capsys):
+    args = ["capture", "--scene", str(SCENE_FILE), "--emulate", "--duration", "0.3",
+            "--out-dir", str(tmp_path), "--no-progress"]
+    assert main(args) == 0
+    assert "emu0: an emulated run (source: emulator), never pooled" in capsys.readouterr().err
+    cap = read_capture(tmp_path / "emu0.parquet")
+    assert cap.source == "emulator" and cap.info["run"] == "emu0"
+    assert cap.info["device"]["emulator"] is True
+    assert main([*args, "--run", "dev3"]) == 2  # an emulated run is never named like a device's
+    assert "an emulated run is named emu<N>" in capsys.readouterr().err
+    assert main(args) == 0 and (tmp_path / "emu1.parquet").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["emu0.parquet", "emu1.parquet"]
 
 
 def test_the_plan_names_every_configured_variant():

@@ -60,7 +60,7 @@ def test_clean_stream_keeps_every_frame(scene, tmp_path):
     sim = emulator.capture
     for col in ("position_m", "force_command_N", "force_exogenous_N"):
         np.testing.assert_array_equal(cap.column(col), sim.column(col).astype(np.float32))
-    assert cap.source == "device" and cap.info["device"]["firmware"] == EMULATOR_FIRMWARE
+    assert cap.source == "emulator" and cap.info["device"]["firmware"] == EMULATOR_FIRMWARE
     assert cap.info["complete"] is True and cap.sample_period_s == 1e-3
 
 

@@ -17,8 +17,8 @@ pytestmark = pytest.mark.slow
 TARGET = ["estimate_all", "--config", "release=e2e"]
 
 
-def _plan(tree: Path) -> dict[str, int]:
-    res = run_snakemake(tree, *TARGET, "-n")
+def _plan(tree: Path, *config: str) -> dict[str, int]:
+    res = run_snakemake(tree, *TARGET, *config, "-n")
     assert res.returncode == 0, res.stderr[-3000:]
     text = res.stdout + res.stderr
     if "Nothing to be done" in text:
@@ -59,3 +59,17 @@ def test_dropped_open_loop_run_reruns_only_the_open_loop_table(workflow_tree):
 def test_dropped_fig08_capture_reruns_only_its_panel(workflow_tree):
     plan = _dropped_plan(workflow_tree, "fig08b_delay_damping-td14ms")
     assert plan == {"sysid_fig08_layer": 1, "estimate_all": 1}
+
+
+def test_an_emulated_run_is_pooled_only_when_asked(workflow_tree, tmp_path):
+    folder = workflow_tree / "data" / "captures" / "phantom_open_loop"
+    emulated = folder / "emu0.parquet"
+    shutil.copy(folder / "sim0.parquet", emulated)
+    pool = tmp_path / "pool.yaml"  # (--config would pass the nested flag as a string)
+    pool.write_text("capture:\n  pool_emulated: true\n")
+    try:
+        assert _plan(workflow_tree) == {}  # an emulated run is not a device run
+        assert _plan(workflow_tree, "--configfile", str(pool)) == {
+            "sysid_open_loop": 1, "estimate_all": 1}
+    finally:
+        emulated.unlink()

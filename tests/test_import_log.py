@@ -90,6 +90,9 @@ def test_csv_log_becomes_a_capture_with_provenance(sim, tmp_path):
     with pytest.raises(CaptureError, match="reserved for the workflow's simulated runs"):
         import_log(src, SCENE_FILE, MAP, UNITS, tmp_path / "caps", variant="td05ms", run="sim3")
     assert not (tmp_path / "caps" / "sim3.parquet").exists()
+    # nor under an emulator's (an imported log is a device's data)
+    with pytest.raises(CaptureError, match="reserved for the device emulator's runs"):
+        import_log(src, SCENE_FILE, MAP, UNITS, tmp_path / "caps", variant="td05ms", run="emu0")
 
 
 def test_mat_log_struct_fields_and_matrix_columns(sim, tmp_path):

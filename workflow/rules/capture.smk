@@ -1,7 +1,8 @@
 # Capture (paper sections 6.1, 6.2): one parquet per run in data/captures/{scene}/.
 # With no device attached the workflow simulates the runs it is configured for, sim0 ..
 # sim{runs-1}; every other *.parquet in a scene's folder (e.g. from `hapfid capture --port ...`,
-# which refuses the reserved names sim<N>) is a device capture and is read as one more run.
+# which refuses the reserved names sim<N>) is a device capture and is read as one more run,
+# except the device emulator's runs emu<N> unless capture.pool_emulated is set.
 # Parse-time cost: the scene files' names and variant ids (YAML only) and one directory
 # listing per scene; nothing of the library beyond hapfid.capture.layout is imported.
 from pathlib import Path
@@ -13,7 +14,12 @@ CAPTURE_SCENES = capture_plan(config["capture"]["scenes"])
 # Sorted capture files of a scene: its simulated runs plus the device captures present.
 # Listed when the Snakefile is parsed: a dropped-in capture counts from the next
 # invocation, and only the rules that read that scene's captures re-run.
-captures_for = lambda scene_name: capture_files(scene_name, CAPTURE_SCENES, CAPTURE_DIR)
+captures_for = lambda scene_name: capture_files(
+    scene_name,
+    CAPTURE_SCENES,
+    CAPTURE_DIR,
+    pool_emulated=config["capture"].get("pool_emulated", False),
+)
 # One job per scene file writes the simulated runs of all its variants: a run takes ~30 ms,
 # a job's interpreter start-up ~1.5 s, and every run of a file depends on that file alone
 # (a change to it remakes them all anyway). Rule name: capture_simulated_{file stem}.

@@ -1,8 +1,8 @@
 # Names, paths and targets of the displays workflow (workflow/rules/displays.smk): functions
 # apart from the rules, as Snakemake's lint asks.
-import glob
 import re
 
+from hapfid.capture.layout import folder_captures
 from hapfid.display import DISPLAYS_DIR
 from hapfid.display_scenes import display_door
 
@@ -22,8 +22,12 @@ def display_path(name):
 
 
 def display_captures(condition):
-    """Capture files present for a condition (dropped in by `hapfid capture` or a device)."""
-    return sorted(glob.glob(f"data/captures/{condition}/*.parquet"))
+    """Capture files present for a condition (dropped in by `hapfid capture` or a device).
+
+    The emulator's runs (emu<N>) only with capture.pool_emulated.
+    """
+    pool = config.get("capture", {}).get("pool_emulated", False)
+    return folder_captures(condition, pool_emulated=pool)
 
 
 def display_targets():

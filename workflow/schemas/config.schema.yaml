@@ -404,6 +404,13 @@ properties:
               minimum: 0
               description: Simulated runs per variant (files sim0.parquet, sim1.parquet, ...).
               default: 1
+      pool_emulated:
+        type: boolean
+        description: >
+          Read the device emulator's runs (emu<N>.parquet, capture.source emulator) as runs of
+          their scene, beside the simulated and device runs. Off by default: an emulated run is
+          the simulator sent over a serial link, never a device's data.
+        default: false
   estimate:
     type: object
     description: Estimation from captures (sections 6.1, 6.2) -- Fig. 7, the open-loop table, Fig. 8 sysid.

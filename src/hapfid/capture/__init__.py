@@ -17,6 +17,7 @@ _EXPORTS = {
     "capture_files": ".layout",
     "capture_plan": ".layout",
     "check_run_name": ".layout",
+    "folder_captures": ".layout",
     "simulated_file": ".layout",
     "variant_names": ".layout",
     "run_seed": ".record",

@@ -8,6 +8,12 @@ workflow: :func:`check_run_name` refuses them to every other writer, and the wor
 only the ``sim{N}`` files of its configured runs (and refuses to replace a file it did not make,
 see ``workflow/rules/capture.smk``).
 
+Runs of the device emulator (``hapfid capture --emulate``; ``capture.source: emulator``) are
+named ``emu{N}``, and only they: the emulator's data are the simulator's sent over a serial
+link, a test of the link, not a measurement. :func:`capture_files` and :func:`folder_captures`
+leave them out unless asked (``capture.pool_emulated`` in the workflow's config), so an
+emulated run is never counted as a device run.
+
 This module needs only the standard library and PyYAML: the workflow imports it when the
 Snakefile is parsed, so a no-op run does not pay for the simulator's imports.
 """
@@ -22,10 +28,12 @@ from typing import Any
 
 __all__ = [
     "CAPTURE_DIR",
+    "EMULATED_RUN",
     "RESERVED_RUN",
     "capture_files",
     "capture_plan",
     "check_run_name",
+    "folder_captures",
     "not_made_by_workflow",
     "scene_name",
     "simulated_file",
@@ -35,15 +43,20 @@ __all__ = [
 CAPTURE_DIR = "data/captures"
 #: Run names the workflow's simulated runs use (``sim0``, ``sim1``, ...): no other writer may.
 RESERVED_RUN = re.compile(r"sim\d+")
+#: Run names of the device emulator's runs (``emu0``, ``emu1``, ...), and of nothing else.
+EMULATED_RUN = re.compile(r"emu\d+")
 
 
-def check_run_name(run: str) -> str:
-    """Return ``run`` if a device capture may be called so, else raise ``ValueError``.
+def check_run_name(run: str, *, emulated: bool = False) -> str:
+    """Return ``run`` if a capture may be called so, else raise ``ValueError``.
 
     Parameters
     ----------
     run : str
         The run name (file name without ``.parquet``).
+    emulated : bool
+        Whether the run comes from the device emulator: its name must then be ``emu{N}``,
+        which no other run may have.
 
     Returns
     -------
@@ -53,13 +66,24 @@ def check_run_name(run: str) -> str:
     Raises
     ------
     ValueError
-        For a reserved name (``sim{N}``: the workflow's simulated runs), an empty name, or one
-        with a path separator or a leading dot; the message says what to use instead.
+        For a reserved name (``sim{N}``: the workflow's simulated runs; ``emu{N}``: the
+        emulator's, for any other run), an emulated run not named ``emu{N}``, an empty name,
+        or one with a path separator or a leading dot; the message says what to use instead.
     """
     if RESERVED_RUN.fullmatch(run):
         raise ValueError(
             f"run name {run!r} is reserved for the workflow's simulated runs (sim0, sim1, ...): "
             "give another --run, e.g. dev0 (the default picks the next free dev<N>)"
+        )
+    if emulated and not EMULATED_RUN.fullmatch(run):
+        raise ValueError(
+            f"run name {run!r}: an emulated run is named emu<N> (emu0, emu1, ...; the default "
+            "picks the next free one), so that it is never taken for a device run"
+        )
+    if not emulated and EMULATED_RUN.fullmatch(run):
+        raise ValueError(
+            f"run name {run!r} is reserved for the device emulator's runs (emu0, emu1, ...): "
+            "give another --run, e.g. dev0"
         )
     if not run or "/" in run or "\\" in run or run.startswith("."):
         raise ValueError(f"run name {run!r}: give a plain file name without '/' or leading '.'")
@@ -170,15 +194,53 @@ def simulated_file(scene_name: str, run: int, capture_dir: str | Path = CAPTURE_
     return str(Path(capture_dir, scene_name, f"sim{int(run)}.parquet"))
 
 
+def folder_captures(
+    scene_name: str, capture_dir: str | Path = CAPTURE_DIR, *, pool_emulated: bool = False
+) -> list[str]:
+    """Sorted ``*.parquet`` captures in ``{capture_dir}/{scene_name}/`` (none if no folder).
+
+    Hidden files (a capture being staged) are not captures; emulated runs (``emu{N}``) are left
+    out unless ``pool_emulated``.
+
+    Parameters
+    ----------
+    scene_name : str
+        The (variant) scene name.
+    capture_dir : str or Path
+        The capture directory (default ``data/captures``).
+    pool_emulated : bool
+        Count the device emulator's runs too.
+
+    Returns
+    -------
+    list of str
+        Sorted paths.
+    """
+    try:
+        entries = list(Path(capture_dir, scene_name).iterdir())
+    except FileNotFoundError:
+        return []
+    return sorted(
+        str(p) for p in entries
+        if p.suffix == ".parquet" and not p.name.startswith(".")
+        and (pool_emulated or not EMULATED_RUN.fullmatch(p.stem))
+    )
+
+
 def capture_files(
-    scene_name: str, plan: Mapping[str, tuple[str, int]], capture_dir: str | Path = CAPTURE_DIR
+    scene_name: str,
+    plan: Mapping[str, tuple[str, int]],
+    capture_dir: str | Path = CAPTURE_DIR,
+    *,
+    pool_emulated: bool = False,
 ) -> list[str]:
     """Sorted capture files of a scene: its configured simulated runs plus the device captures.
 
     A capture dropped into ``{capture_dir}/{scene_name}/`` (from a device) is thus an input
     of everything that reads the scene's captures, beside the simulated ``sim{run}`` files.
     A ``sim{N}.parquet`` beyond the configured runs is neither: it is left alone (it was made
-    by an earlier configuration with more runs, or by hand) and not read.
+    by an earlier configuration with more runs, or by hand) and not read. Nor is an emulated
+    run (``emu{N}``) unless ``pool_emulated``.
 
     Parameters
     ----------
@@ -188,6 +250,8 @@ def capture_files(
         The capture plan, as returned by :func:`capture_plan`.
     capture_dir : str or Path
         The capture directory (default ``data/captures``).
+    pool_emulated : bool
+        Count the device emulator's runs (``emu{N}``) as runs of the scene too.
 
     Returns
     -------
@@ -205,15 +269,9 @@ def capture_files(
             f"in config/config.yaml (known: {', '.join(sorted(plan))})"
         )
     simulated = {simulated_file(scene_name, run, capture_dir) for run in range(plan[scene_name][1])}
-    folder = Path(capture_dir, scene_name)
-    try:
-        entries = list(folder.iterdir())
-    except FileNotFoundError:
-        entries = []
     devices = {
-        str(p) for p in entries
-        if p.suffix == ".parquet" and not p.name.startswith(".")
-        and not RESERVED_RUN.fullmatch(p.stem)
+        p for p in folder_captures(scene_name, capture_dir, pool_emulated=pool_emulated)
+        if not RESERVED_RUN.fullmatch(Path(p).stem)
     }
     return sorted(simulated | devices)
 

@@ -153,10 +153,13 @@ class Recording:
 def capture_record(
     scene: Scene, *, port: str, low_latency: bool, baudrate: int, run: str, emulator: bool
 ) -> dict[str, Any]:
-    """Provenance record of a device run (completed on finalize with the link statistics)."""
+    """Provenance record of a device run (completed on finalize with the link statistics).
+
+    ``source`` is ``"emulator"`` for the device emulator's runs (never counted as a device's).
+    """
     info = {
         "format": CAPTURE_FORMAT,
-        "source": "device",
+        "source": "emulator" if emulator else "device",
         "device": {"port": port, "baudrate": baudrate, "low_latency": low_latency,
                    "emulator": emulator, "firmware": None},
         "sample_period_s": scene.sample_period_s,

@@ -60,9 +60,9 @@ Metadata
 --------
 The file metadata holds, under :data:`hapfid.provenance.PARQUET_KEY`, a provenance record
 (:func:`hapfid.provenance.provenance_record`) whose ``"capture"`` entry records the run:
-``source`` (``"simulator"`` or ``"device"``), ``sample_period_s``, the scene mapping and its
-hash, ``seed``, ``run``, ``host``, ``start_time``, ``package_version``, the simulator or
-device/firmware/emulator description, and the link statistics.
+``source`` (``"simulator"``, ``"device"`` or ``"emulator"``), ``sample_period_s``, the scene
+mapping and its hash, ``seed``, ``run``, ``host``, ``start_time``, ``package_version``, the
+simulator or device/firmware/emulator description, and the link statistics.
 """
 
 from __future__ import annotations
@@ -181,7 +181,7 @@ class Capture:
 
     @property
     def source(self) -> str:
-        """``"simulator"`` or ``"device"``."""
+        """``"simulator"``, ``"device"`` or ``"emulator"`` (the device emulator's runs)."""
         return str(self.info["source"])
 
     @property
@@ -687,9 +687,9 @@ def _check_info(info: Mapping[str, Any], path: Path) -> None:
             f"{path}: metadata capture.sample_period_s = {short_repr(T)} is not a sample period "
             "(a finite number of seconds > 0; the device's info frame gives it)"
         )
-    if info["source"] not in ("simulator", "device"):
+    if info["source"] not in ("simulator", "device", "emulator"):
         raise CaptureError(f"{path}: metadata capture.source = {short_repr(info['source'])} is "
-                           "not 'simulator' or 'device'")
+                           "not 'simulator', 'device' or 'emulator'")
     if not isinstance(info["scene"], dict):
         raise CaptureError(f"{path}: metadata capture.scene is {short_repr(info['scene'])}, "
                            "not a scene mapping (re-capture the run)")

@@ -33,8 +33,9 @@ def _capture(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--duration", type=number(above=0, unit="s"),
                         help="run length in s (default: the scene's)")
     parser.add_argument("--run", type=file_name("run name"),
-                        help="run name (default: the next free dev<N> / clisim<N>; "
-                        "sim<N> is reserved for the workflow's simulated runs)")
+                        help="run name (default: the next free dev<N> / clisim<N> / emu<N> "
+                        "with --emulate; sim<N> is reserved for the workflow's simulated runs, "
+                        "emu<N> for the emulator's)")
     parser.add_argument("--out-dir", default=None, type=output_dir,
                         help="default data/captures/{scene}")
     parser.add_argument("--silent-timeout", type=number(above=0, unit="s"), default=1.0,
@@ -162,13 +163,15 @@ def _run_capture(args: argparse.Namespace) -> int:
     folder = Path(args.out_dir or Path(CAPTURE_DIR, scene.name))
     try:
         if args.run:
-            check_run_name(args.run)  # sim<N> belongs to the workflow's simulated runs
+            # sim<N> belongs to the workflow's simulated runs, emu<N> to the emulator's
+            check_run_name(args.run, emulated=args.emulate)
     except ValueError as exc:
         print(f"hapfid capture: --run: {exc}", file=sys.stderr)
         return 2
     _check_budget(args, scene)
     _stability_note(scene)
-    run, claim = _claim(folder, args.run, "clisim" if args.simulate else "dev")
+    run, claim = _claim(folder, args.run, "clisim" if args.simulate else
+                        "emu" if args.emulate else "dev")
     try:
         return _record(args, scene, folder / f"{run}.parquet", run)
     finally:
@@ -225,6 +228,9 @@ def _record(args: argparse.Namespace, scene, path: Path, run: str) -> int:  # no
         print(f"hapfid capture: {exc}", file=sys.stderr)
         return 1
     print(result.summary(), file=sys.stderr)
+    if emulator:
+        print(f"{run}: an emulated run (source: emulator), never pooled with device runs unless "
+              "capture.pool_emulated is set in config/config.yaml", file=sys.stderr)
     return 0
 
 

@@ -410,6 +410,16 @@ def test_device_header_accepts_device_effects_and_checks_the_delay_line():
 
 
 AVR_CORE = "/usr/share/arduino/hardware/arduino/avr"
+#: Set by .ci/run when the AVR packages are installed: the AVR tests must then run, not skip.
+REQUIRE_AVR = "HAPFID_REQUIRE_AVR"
+
+
+def _avr_missing(reason: str):
+    """Skip for lack of the AVR tools, or fail if .ci/run installed them (HAPFID_REQUIRE_AVR)."""
+    if os.environ.get(REQUIRE_AVR) == "1":
+        pytest.fail(f"{reason}, but {REQUIRE_AVR}=1: .ci/run installed the AVR packages, so "
+                    "this test must run")
+    pytest.skip(reason)
 
 
 @pytest.fixture(scope="module")
@@ -418,8 +428,8 @@ def avr_build(tmp_path_factory):
     import shutil
 
     if not (shutil.which("avr-gcc") and shutil.which("make") and os.path.isdir(AVR_CORE)):
-        pytest.skip("the AVR build needs avr-gcc, avr-libc and an Arduino AVR core "
-                    "(Debian: gcc-avr avr-libc arduino-core-avr)")
+        _avr_missing("the AVR build needs avr-gcc, avr-libc and an Arduino AVR core "
+                     "(Debian: gcc-avr avr-libc arduino-core-avr)")
     out = tmp_path_factory.mktemp("avr")
     target = "avr-sim" if os.path.isfile("/usr/include/simavr/sim_avr.h") else "avr"
     done = subprocess.run(["make", "-C", str(fw.firmware_dir()), target, f"BUILD={out}",
@@ -443,7 +453,7 @@ def test_hapkit_image_keeps_1khz_on_a_simulated_atmega328p(avr_build):
     """The image itself, on simavr: every tick fits its period, the UART carries every frame."""
     out, _ = avr_build
     if not (out / "avr_sim").is_file():
-        pytest.skip("running the AVR image needs simavr (Debian: simavr libsimavr-dev)")
+        _avr_missing("running the AVR image needs simavr (Debian: simavr libsimavr-dev)")
     done = subprocess.run([str(out / "avr_sim"), str(out / "avr" / "hapfid_hapkit3.elf"), "0.5"],
                           capture_output=True, check=False)
     assert done.returncode == 0, done.stderr[-2000:]
@@ -469,6 +479,15 @@ def test_hapkit_image_keeps_1khz_on_a_simulated_atmega328p(avr_build):
     u = -(50.0 * x + 1.0 * w)
     np.testing.assert_allclose(cols["force_command_N"][1:], u[1:], rtol=0,
                                atol=1e-4 * np.max(np.abs(u)))
+
+
+def test_missing_avr_tools_fail_where_ci_installed_them(monkeypatch):
+    monkeypatch.setenv(REQUIRE_AVR, "1")
+    with pytest.raises(pytest.fail.Exception, match="installed the AVR packages"):
+        _avr_missing("the AVR build needs avr-gcc")
+    monkeypatch.delenv(REQUIRE_AVR)
+    with pytest.raises(pytest.skip.Exception, match="needs avr-gcc"):
+        _avr_missing("the AVR build needs avr-gcc")
 
 
 def test_a_failing_build_names_the_compiler_error(tmp_path):

@@ -29,6 +29,8 @@ include: "workflow/rules/sweep.smk"
 include: "workflow/rules/characterize.smk"
 include: "workflow/rules/perception.smk"
 include: "workflow/rules/displays.smk"
+include: "workflow/rules/device.smk"
+include: "workflow/rules/project.smk"
 include: "workflow/rules/atlas.smk"
 include: "workflow/rules/release.smk"
 

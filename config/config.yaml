@@ -200,6 +200,19 @@ fig08:
     upper_hz: [1.0, 2.0, 5.0, 10.0, 25.0, 50.0]
     weights: [linear, log, per_decade]
 
+# Hardware capture (docs/capturing-from-your-device.md): `snakemake capture_device` records the
+# on-device excitation of each listed scene variant from the device on `port` into
+# data/captures/{variant}/dev<N>.parquet, `runs` per variant (those already there are kept).
+# Never part of a plain run: captures are inputs. With no port, or no device answering, it says
+# so in one line and the simulated runs stand. E.g.
+#   device: {port: /dev/ttyACM0, baudrate: 500000, scenes: [{scene: my_display.yaml}]}
+device:
+  port: null
+  baudrate: 921600
+  runs: 1
+  silent_timeout_s: 3.0
+  scenes: []
+
 # Your own displays (docs/your-own-display.md): scene files (anywhere) whose theory figure,
 # MBK characterization and stability margin `snakemake displays` writes under
 # results/displays/{scene}/, with an estimate of every capture in data/captures/{scene}/.

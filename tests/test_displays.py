@@ -62,7 +62,10 @@ def test_help_lists_the_display_commands():
 
 
 def test_cli_theory_characterize_margin_of_a_scene_outside_config(tmp_path):
-    # run from elsewhere, scene given by an absolute path: default outputs under cwd
+    # run from elsewhere, scene given by an absolute path: default outputs under the project,
+    # here the current folder (it has a config/config.yaml; hapfid.project)
+    (tmp_path / "config").mkdir()
+    (tmp_path / "config" / "config.yaml").write_text("release: null\n")
     theory = _cli("theory", str(EXAMPLE), "--model", "both", "--points", "300", cwd=tmp_path)
     assert theory.returncode == 0, theory.stderr
     out = tmp_path / "results" / "displays" / "my_display"

@@ -538,6 +538,7 @@ def write_estimates(
     sysid: Mapping[str, Any] | None = None,
     progress: bool = False,
     rule: str = "hapfid estimate",
+    root: str | Path | None = None,
 ) -> list[Path]:
     """Estimate every condition of ``captures`` and write its outputs.
 
@@ -560,6 +561,9 @@ def write_estimates(
         Show a progress bar over the conditions.
     rule : str
         What made the files, for their provenance.
+    root : path, optional
+        The project folder the default output directories are in (default: the current
+        folder; :mod:`hapfid.project`).
 
     Returns
     -------
@@ -577,7 +581,8 @@ def write_estimates(
     groups = group_captures(captures, scene)
     for name in _progress(sorted(groups), "estimate", progress):
         condition, paths = groups[name]
-        out = Path(out_dir) if out_dir is not None else display_dir(scene or condition)
+        out = (Path(out_dir) if out_dir is not None
+               else Path(root if root is not None else "", display_dir(scene or condition)))
         out.mkdir(parents=True, exist_ok=True)
         response, sysid_table, comparison = estimate_display(
             paths, condition, settings=settings, sysid=sysid)

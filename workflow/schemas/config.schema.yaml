@@ -323,6 +323,62 @@ properties:
             minItems: 2
             maxItems: 2
             default: null
+  device:
+    type: object
+    description: >
+      Hardware capture (`snakemake capture_device`, never part of a plain run): the on-device
+      excitation of each listed scene variant, recorded from the device on `port` into
+      data/captures/{variant}/dev0.parquet .. dev{runs-1}.parquet (a capture already there is
+      kept). No port, or no device answering: one line, nothing written, the simulated runs
+      stand.
+    default: {}
+    additionalProperties: false
+    properties:
+      port:
+        type: [string, "null"]
+        description: Serial port or pyserial URL of the device (e.g. /dev/ttyACM0); null for none.
+        default: null
+      baudrate:
+        type: integer
+        minimum: 1
+        description: Line rate in baud (the Hapkit sketch uses 500000; native USB ignores it).
+        default: 921600
+      runs:
+        type: integer
+        minimum: 0
+        description: Device runs per scene variant (dev0 .. dev{runs-1}), unless an entry gives its own.
+        default: 1
+      silent_timeout_s:
+        type: number
+        exclusiveMinimum: 0
+        description: >
+          Seconds without a byte after which the device counts as silent (long enough for a
+          board that resets when the port opens).
+        default: 3.0
+      scenes:
+        type: array
+        description: >
+          The scene variants the device renders, one per entry (a device renders the one its
+          firmware was built for: scene_config.h); each needs a sine or chirp excitation.
+        default: []
+        items:
+          type: object
+          additionalProperties: false
+          required: [scene]
+          properties:
+            scene:
+              type: string
+              description: Scene file (any path).
+              default: ""
+            variant:
+              type: [string, "null"]
+              description: The variant's id or name; required when the scene has several.
+              default: null
+            runs:
+              type: [integer, "null"]
+              minimum: 0
+              description: Device runs of this variant; null means device.runs.
+              default: null
   atlas:
     type: object
     description: >

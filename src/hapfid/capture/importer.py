@@ -290,6 +290,7 @@ def import_log(
     sample_period_s: float | None = None,
     allow_gaps: bool = False,
     join: str = "exact",
+    root: str | Path | None = None,
 ) -> Path:
     """Import a CSV, MATLAB or ROS bag log as a validated capture parquet file.
 
@@ -308,7 +309,7 @@ def import_log(
     units : mapping, optional
         Field -> unit or factor to SI, e.g. ``{"time": "ms", "position": "mm"}`` (default SI).
     out_dir : str or Path, optional
-        Where to write (default ``data/captures/{scene name}``).
+        Where to write (default ``{root}/data/captures/{scene name}``).
     variant : str, optional
         The scene's variant (name or id), when ``scene`` has variants.
     run : str, optional
@@ -323,6 +324,9 @@ def import_log(
         Accept lost samples (a time step of several periods), as ``read_capture`` does.
     join : {"exact", "nearest"}
         A bag's topics joined on exact stamps or the nearest within half a sample period.
+    root : str or Path, optional
+        The project folder of the default ``out_dir`` (default: the current folder;
+        :mod:`hapfid.project`).
 
     Returns
     -------
@@ -473,7 +477,8 @@ def import_log(
         "package_version": package_versions()["hapfid"],
         "complete": True,
     }
-    folder = Path(out_dir) if out_dir is not None else Path(CAPTURE_DIR, the_scene.name)
+    folder = (Path(out_dir) if out_dir is not None
+              else Path(root if root is not None else "", CAPTURE_DIR, the_scene.name))
     run = run or f"import-{_slug(path.stem)}"
     try:
         check_run_name(run)  # sim<N> belongs to the workflow's simulator

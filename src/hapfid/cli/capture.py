@@ -7,6 +7,7 @@ import re
 import sys
 from pathlib import Path
 
+from ._project import add_root, project
 from ._registry import Runner, subcommand
 from ._types import add_budget, budget, file_name, integer, number, output_dir
 
@@ -37,7 +38,8 @@ def _capture(parser: argparse.ArgumentParser) -> Runner:
                         "with --emulate; sim<N> is reserved for the workflow's simulated runs, "
                         "emu<N> for the emulator's)")
     parser.add_argument("--out-dir", default=None, type=output_dir,
-                        help="default data/captures/{scene}")
+                        help="default data/captures/{scene} of the project (see --root)")
+    add_root(parser)
     parser.add_argument("--silent-timeout", type=number(above=0, unit="s"), default=1.0,
                         help="seconds without a byte before the device counts as silent")
     add_budget(parser)
@@ -135,7 +137,7 @@ _CLI_RUN_OFFSET = 1000
 def _run_capture(args: argparse.Namespace) -> int:
     import warnings
 
-    from ..capture import CAPTURE_DIR, check_run_name
+    from ..capture import check_run_name
     from ..scene import SceneError, StabilityWarning, load_scene
     from .display import _stability_note
 
@@ -160,7 +162,13 @@ def _run_capture(args: argparse.Namespace) -> int:
     except SceneError as exc:
         print(f"hapfid capture: {exc}", file=sys.stderr)
         return 2
-    folder = Path(args.out_dir or Path(CAPTURE_DIR, scene.name))
+    if args.out_dir:
+        folder = Path(args.out_dir)
+    else:
+        found = project(args, "capture")
+        if found is None:
+            return 2
+        folder = found.captures(scene.name)
     try:
         if args.run:
             # sim<N> belongs to the workflow's simulated runs, emu<N> to the emulator's

@@ -1,7 +1,7 @@
 """``hapfid theory``, ``hapfid characterize``, ``hapfid margin``: any scene file, anywhere.
 
-Outputs go to ``-o DIR`` (default ``results/displays/{scene}/``), never into a release of the
-paper. See ``docs/your-own-display.md``.
+Outputs go to ``-o DIR`` (default ``results/displays/{scene}/`` of the project,
+:mod:`hapfid.project`), never into a release of the paper. See ``docs/your-own-display.md``.
 """
 
 from __future__ import annotations
@@ -9,19 +9,29 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._project import add_root, project
 from ._registry import Runner, subcommand
 from ._types import BandPair, add_budget, budget, integer, number, output_dir
 
 __all__: list[str] = []
 
-_OUT_HELP = "output directory (default: results/displays/{scene}/)"
+_OUT_HELP = "output directory (default: results/displays/{scene}/ of the project, see --root)"
 
 
 def _scene_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scene", help="a scene file (YAML) anywhere, e.g. examples/my_display.yaml")
     parser.add_argument("-o", "--out", default=None, metavar="DIR", type=output_dir,
                         help=_OUT_HELP)
+    add_root(parser)
     add_budget(parser)
+
+
+def _out(args: argparse.Namespace, scene, command: str):  # noqa: ANN202 - a Path or None
+    """``-o DIR``, else the display's folder in the project (None: no project, reported)."""
+    if args.out is not None:
+        return args.out
+    found = project(args, command)
+    return None if found is None else found.displays(scene.name)
 
 
 def _load(command: str, path: str, args: argparse.Namespace | None = None, times: float = 0):
@@ -93,8 +103,11 @@ def _run_theory(args: argparse.Namespace) -> int:
         print(f"hapfid theory: {args.scene}: --model hybrid needs the sampling effect (add "
               "'sampling: {}' under effects)", file=sys.stderr)
         return 2
+    out = _out(args, scene, "theory")
+    if out is None:
+        return 2
     _stability_note(scene)
-    for path in write_theory(scene, args.out, models=models, n_points=args.points):
+    for path in write_theory(scene, out, models=models, n_points=args.points):
         print(path)
     return 0
 
@@ -126,12 +139,15 @@ def _run_characterize(args: argparse.Namespace) -> int:
     from ..display import write_characterization
     from ..exceptions import CharacterizationWarning, HapfidError
 
+    out = _out(args, scene, "characterize")
+    if out is None:
+        return 2
     _stability_note(scene)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", CharacterizationWarning)  # shown below, per row
             paths = write_characterization(
-                scene, args.out, weight=args.weight, n_points=args.points, model=args.model,
+                scene, out, weight=args.weight, n_points=args.points, model=args.model,
                 band_rad_s=tuple(args.band) if args.band else None, progress=sys.stderr.isatty())
     except HapfidError as exc:
         print(f"hapfid characterize: {exc}", file=sys.stderr)
@@ -172,7 +188,10 @@ def _run_margin(args: argparse.Namespace) -> int:
         # JSON has no NaN or infinity: a quantity that does not exist is null
         print(json.dumps(_json_safe(summary), indent=2, allow_nan=False))
         return 0
-    paths = write_margin(scene, args.out)
+    out = _out(args, scene, "margin")
+    if out is None:
+        return 2
+    paths = write_margin(scene, out)
     print(paths[1].read_text(), end="")
     for path in paths:
         print(path)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from ._project import add_root, project
 from ._registry import Runner, subcommand
 from ._types import file_name, number, output_dir
 
@@ -43,7 +44,8 @@ def _import(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--run", type=file_name("run name"),
                         help="run name (default import-{file stem})")
     parser.add_argument("--out-dir", default=None, type=output_dir,
-                        help="default data/captures/{scene}")
+                        help="default data/captures/{scene} of the project (see --root)")
+    add_root(parser)
     parser.add_argument("--join", choices=("exact", "nearest"), default="exact",
                         help="a bag's topics joined on exact stamps (default) or the nearest "
                         "within half a sample period")
@@ -56,12 +58,18 @@ def _run_import(args: argparse.Namespace) -> int:
     from ..capture.importer import import_log, parse_pairs
     from ..exceptions import CaptureError, SceneError
 
+    root = None
+    if args.out_dir is None:
+        found = project(args, "import")
+        if found is None:
+            return 2
+        root = found.root
     try:
         path = import_log(
             args.file, args.scene, parse_pairs(args.mapping, "--map"),
             parse_pairs(args.units, "--units"), args.out_dir, variant=args.variant,
             run=args.run, sample_period_s=args.sample_period, allow_gaps=args.allow_gaps,
-            join=args.join,
+            join=args.join, root=root,
         )
     except (CaptureError, SceneError) as exc:
         print(f"hapfid import: {exc}", file=sys.stderr)

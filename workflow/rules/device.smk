@@ -28,7 +28,7 @@ rule capture_device:
         plan=[[entry.scene_file, entry.scene_name, entry.runs] for entry in DEVICE_PLAN],
         variants=", ".join(entry.scene_name for entry in DEVICE_PLAN) or "(none)",
     log:
-        "results/logs/capture_device.log",
+        out("logs/capture_device.log"),
     localrule: True
     conda:
         "../envs/hapfid.yaml"

@@ -3,6 +3,7 @@
 import sys
 
 from hapfid.capture.session import DeviceRun, capture_device
+from hapfid.exceptions import HapfidError
 from hapfid.rulescript import RuleScript, run
 
 
@@ -21,8 +22,12 @@ def main(rule: RuleScript) -> None:
     elif not rule.params.port:
         console(f"capture_device: device.port is not set in the config: {stand}")
     else:
-        report = capture_device(plan, rule.params.port, baudrate=rule.params.baudrate,
-                                silent_timeout_s=rule.params.silent_timeout_s, say=console)
+        try:
+            report = capture_device(plan, rule.params.port, baudrate=rule.params.baudrate,
+                                    silent_timeout_s=rule.params.silent_timeout_s, say=console)
+        except HapfidError as exc:  # a scene a device cannot run, a device lost mid-run
+            console(f"capture_device: {exc}")
+            raise
         if report.no_device:
             console(f"capture_device: {report.no_device}: {stand}")
         else:

@@ -260,6 +260,8 @@ def test_not_a_bag(tmp_path):
     src.write_bytes(b"\x00not an mcap file at all")
     with pytest.raises(CaptureError, match=r"junk.mcap: not a readable ROS bag"):
         import_log(src, SCENE_FILE, MAP, None, tmp_path / "o", variant="td05ms")
+    with pytest.raises(CaptureError, match=r"a folder, not a log; a ROS 2 bag folder holds"):
+        import_log(tmp_path, SCENE_FILE, MAP, None, tmp_path / "o", variant="td05ms")
 
 
 def test_field_paths():

@@ -55,9 +55,9 @@ class Project:
     root : Path
         The folder (absolute).
     how : str
-        How it was chosen, for the console: ``"--root"``, ``"$HAPFID_ROOT"``, ``"found above
-        the current folder"``, ``"the hapfid source tree"`` or ``"no project found: the current
-        folder"``.
+        How it was chosen, for the console: ``"--root"``, ``"$HAPFID_ROOT"``, ``"the current
+        folder"`` or ``"found above the current folder"`` (it has ``config/config.yaml``),
+        ``"the hapfid source tree"`` or ``"no project found: the current folder"``.
     """
 
     root: Path

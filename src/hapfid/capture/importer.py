@@ -353,6 +353,9 @@ def import_log(
 
     path = Path(path)
     bag = is_bag(path)
+    if path.is_dir() and not bag:
+        raise CaptureError(f"{path}: a folder, not a log; a ROS 2 bag folder holds a "
+                           "metadata.yaml (import a .csv, .mat, .bag, .db3 or .mcap file)")
     if not (path.is_file() or bag and path.is_dir()):
         raise CaptureError(f"{path}: log file not found")
     try:

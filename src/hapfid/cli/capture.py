@@ -7,6 +7,7 @@ import re
 import sys
 from pathlib import Path
 
+from ._project import add_root, project
 from ._registry import Runner, subcommand
 from ._types import add_budget, budget, file_name, integer, number, output_dir
 
@@ -33,10 +34,12 @@ def _capture(parser: argparse.ArgumentParser) -> Runner:
     parser.add_argument("--duration", type=number(above=0, unit="s"),
                         help="run length in s (default: the scene's)")
     parser.add_argument("--run", type=file_name("run name"),
-                        help="run name (default: the next free dev<N> / clisim<N>; "
-                        "sim<N> is reserved for the workflow's simulated runs)")
+                        help="run name (default: the next free dev<N> / clisim<N> / emu<N> "
+                        "with --emulate; sim<N> is reserved for the workflow's simulated runs, "
+                        "emu<N> for the emulator's)")
     parser.add_argument("--out-dir", default=None, type=output_dir,
-                        help="default data/captures/{scene}")
+                        help="default data/captures/{scene} of the project (see --root)")
+    add_root(parser)
     parser.add_argument("--silent-timeout", type=number(above=0, unit="s"), default=1.0,
                         help="seconds without a byte before the device counts as silent")
     add_budget(parser)
@@ -134,7 +137,7 @@ _CLI_RUN_OFFSET = 1000
 def _run_capture(args: argparse.Namespace) -> int:
     import warnings
 
-    from ..capture import CAPTURE_DIR, check_run_name
+    from ..capture import check_run_name
     from ..scene import SceneError, StabilityWarning, load_scene
     from .display import _stability_note
 
@@ -159,16 +162,24 @@ def _run_capture(args: argparse.Namespace) -> int:
     except SceneError as exc:
         print(f"hapfid capture: {exc}", file=sys.stderr)
         return 2
-    folder = Path(args.out_dir or Path(CAPTURE_DIR, scene.name))
+    if args.out_dir:
+        folder = Path(args.out_dir)
+    else:
+        found = project(args, "capture")
+        if found is None:
+            return 2
+        folder = found.captures(scene.name)
     try:
         if args.run:
-            check_run_name(args.run)  # sim<N> belongs to the workflow's simulated runs
+            # sim<N> belongs to the workflow's simulated runs, emu<N> to the emulator's
+            check_run_name(args.run, emulated=args.emulate)
     except ValueError as exc:
         print(f"hapfid capture: --run: {exc}", file=sys.stderr)
         return 2
     _check_budget(args, scene)
     _stability_note(scene)
-    run, claim = _claim(folder, args.run, "clisim" if args.simulate else "dev")
+    run, claim = _claim(folder, args.run, "clisim" if args.simulate else
+                        "emu" if args.emulate else "dev")
     try:
         return _record(args, scene, folder / f"{run}.parquet", run)
     finally:
@@ -225,6 +236,9 @@ def _record(args: argparse.Namespace, scene, path: Path, run: str) -> int:  # no
         print(f"hapfid capture: {exc}", file=sys.stderr)
         return 1
     print(result.summary(), file=sys.stderr)
+    if emulator:
+        print(f"{run}: an emulated run (source: emulator), never pooled with device runs unless "
+              "capture.pool_emulated is set in config/config.yaml", file=sys.stderr)
     return 0
 
 

@@ -88,6 +88,14 @@ def test_a_release_holds_its_targets_and_what_they_were_made_from(sealed):
     # the same build again: nothing written; the build changes later: the release does not
     before = Path("results/r1/MANIFEST").stat().st_mtime_ns
     assert not seal_release(BUILD, "results/r1", TARGETS).written
+    # rebuilt with the same content: only the sidecars' creation time is new, no change either
+    sidecar = BUILD / "table9_demo.prov.json"
+    record = json.loads(sidecar.read_text())
+    sidecar.write_text(json.dumps(record | {"created": "2099-01-01T00:00:00+00:00"}))
+    assert not seal_release(BUILD, "results/r1", TARGETS).written
+    sidecar.write_text(json.dumps(record | {"params": {"digits": 4}}))  # but a real change is
+    with pytest.raises(ReleaseError, match="changed: table9_demo.prov.json"):
+        seal_release(BUILD, "results/r1", TARGETS)
     assert Path("results/r1/MANIFEST").stat().st_mtime_ns == before
 
 

@@ -26,6 +26,7 @@ signed.
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 import shutil
@@ -224,6 +225,24 @@ def _changes(old: dict[str, str], new: dict[str, str]) -> list[str]:
             + [f"removed: {k}" for k in sorted(old.keys() - new.keys())])
 
 
+def _same_but_for_the_time(release_dir: Path, tree: Path, change: str) -> bool:
+    """Whether a changed sidecar's record differs only in its ``created`` time.
+
+    A rebuild that made the same files writes a new creation time; that is no change of the
+    release, which keeps the sidecar it holds.
+    """
+    kind, _, rel = change.partition(": ")
+    if kind != "changed" or not rel.endswith(".prov.json"):
+        return False
+    try:
+        a, b = (json.loads((folder / rel).read_text()) for folder in (release_dir, tree))
+    except (OSError, ValueError):
+        return False
+    return isinstance(a, dict) and isinstance(b, dict) and (
+        {k: v for k, v in a.items() if k != "created"}
+        == {k: v for k, v in b.items() if k != "created"})
+
+
 def _listing(items: list[str], limit: int = 20) -> str:
     return "\n  ".join(items[:limit]) + (f"\n  ... and {len(items) - limit} more"
                                           if len(items) > limit else "")
@@ -266,7 +285,9 @@ def seal_release(tree: str | Path, release_dir: str | Path, targets: Iterable[st
     new = {p.relative_to(tree).as_posix(): file_sha256(p) for p in files}
     changes: list[str] = []
     if is_finished(release_dir):
-        changes = _changes(read_manifest(release_dir), new)
+        old = read_manifest(release_dir)
+        changes = [c for c in _changes(old, new)
+                   if not _same_but_for_the_time(release_dir, tree, c)]
         if not changes:
             return SealResult(release_dir / MANIFEST, written=False)
         if not force:

@@ -851,7 +851,7 @@ def read_capture(path: str | Path, *, allow_gaps: bool = False,
             pf = pq.ParquetFile(path)
             metadata = _metadata(pf.schema_arrow, path)
             table = pf.read()
-        except (pa.ArrowInvalid, OSError) as exc:
+        except (pa.ArrowInvalid, OSError, UnicodeDecodeError) as exc:  # a flipped name byte
             raise CaptureError(f"{path}: not a readable parquet file: "
                                f"{short_repr(str(exc))}") from None
     _check_columns(table.schema, path)
